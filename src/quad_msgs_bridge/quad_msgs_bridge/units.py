@@ -1,0 +1,57 @@
+"""Unit-annotated quantities: ``{value: 7.6e-8, unit: N/RPM^2}`` -> SI float, once.
+
+Parameter files carry units so that a reader can check them against the paper;
+only this module knows the conversion factors.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from .errors import ConfigError
+
+_RPM = 2.0 * math.pi / 60.0  # rad/s per RPM
+
+# Every accepted unit string, per physical dimension, with its factor to SI.
+DIMENSIONS: dict[str, dict[str, float]] = {
+    "mass": {"kg": 1.0, "g": 1e-3},
+    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3},
+    "inertia": {"kg m^2": 1.0, "kg*m^2": 1.0, "g cm^2": 1e-7},
+    "thrust_coefficient": {"N/(rad/s)^2": 1.0, "N/RPM^2": 1.0 / _RPM**2},
+    "torque_coefficient": {"N m/(rad/s)^2": 1.0, "N m/RPM^2": 1.0 / _RPM**2},
+    "force": {"N": 1.0},
+    "time": {"s": 1.0, "ms": 1e-3},
+    "acceleration": {"m/s^2": 1.0},
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
+    "angular_rate": {"rad/s": 1.0, "deg/s": math.pi / 180.0, "RPM": _RPM},
+    "velocity": {"m/s": 1.0},
+}
+
+
+def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
+    """Convert one ``{value, unit}`` mapping to SI.
+
+    ``where`` names the file and key for the error message.
+    """
+    if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
+        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
+    units = DIMENSIONS[dimension]
+    unit = node["unit"]
+    if unit not in units:
+        allowed = ", ".join(sorted(units))
+        raise ConfigError(f"{where}: unit {unit!r} is not a {dimension} unit (allowed: {allowed})")
+    factor = units[unit]
+    value = node["value"]
+    if isinstance(value, list):
+        return [_number(v, where=where) * factor for v in value]
+    return _number(value, where=where) * factor
+
+
+def _number(value: Any, *, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where}: expected a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
