@@ -1,0 +1,69 @@
+"""The physics-engine interface the simulator drives, and a factory for the two engines."""
+
+from __future__ import annotations
+
+import enum
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from .errors import SimConfigError
+from .state import RigidBodyState
+
+if TYPE_CHECKING:
+    from quad_msgs_bridge.vehicle import VehicleParams
+
+
+class PhysicsBackend(Protocol):
+    """A rigid body (the vehicle) above a flat ground at z = 0, advanced in fixed steps of dt."""
+
+    @property
+    def dt(self) -> float:
+        """Physics step, s."""
+        ...
+
+    def reset(self, state: RigidBodyState) -> None:
+        """Teleport the body to `state` (position, orientation, world velocities)."""
+        ...
+
+    def step(self, forces_body: np.ndarray, points_body: np.ndarray, torque_body: np.ndarray) -> None:
+        """Advance one step of dt under gravity, ground contact and the given loads.
+
+        forces_body: (n, 3) N, body frame, each applied at points_body[i] (m, body frame,
+        relative to the centre of mass); torque_body: (3,) N m, body frame. The loads act
+        for this step only: callers re-apply them every step (PyBullet clears them).
+        """
+        ...
+
+    def state(self) -> RigidBodyState:
+        """The state at the end of the last step (angular velocity in the world frame)."""
+        ...
+
+    def close(self) -> None:
+        """Release the engine; further calls are undefined."""
+        ...
+
+
+class BackendKind(enum.Enum):
+    PYBULLET = "pybullet"
+    REFERENCE = "reference"
+
+
+def make_backend(kind: BackendKind | str, params: VehicleParams, *, dt: float, gui: bool = False) -> PhysicsBackend:
+    """Build a backend by kind; imports lazily so the reference backend needs no pybullet."""
+    try:
+        kind = BackendKind(kind)
+    except ValueError:
+        allowed = ", ".join(k.value for k in BackendKind)
+        raise SimConfigError(f"backend: unknown kind {kind!r} (allowed: {allowed})") from None
+    if not (dt > 0.0 and np.isfinite(dt)):
+        raise SimConfigError(f"dt must be a finite number > 0 s, got {dt}")
+    if kind is BackendKind.PYBULLET:
+        from .pybullet_backend import PyBulletBackend
+
+        return PyBulletBackend(params, dt=dt, gui=gui)
+    if gui:
+        raise SimConfigError("gui: only the pybullet backend has a GUI (got gui=True with kind 'reference')")
+    from .reference_backend import ReferenceBackend
+
+    return ReferenceBackend(params, dt=dt)

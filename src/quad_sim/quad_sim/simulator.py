@@ -1,0 +1,152 @@
+"""The ROS-free simulator: motors -> rotor loads -> physics backend -> IMU and odometry.
+
+One call to `step` is one sensor period: the command is held for physics_rate / sensor_rate
+physics steps (a zero-order hold, like a motor controller between two commands), and the
+returned SensorFrame describes the state at the end of the period. Time is integer ns so
+that stamps never drift.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .backend import PhysicsBackend
+from .errors import SimConfigError, SimError
+from .motors import MotorModel, rotor_loads
+from .sensors import Imu, NoiseModel, odometry
+from .state import RigidBodyState, SensorFrame
+
+if TYPE_CHECKING:
+    from quad_msgs_bridge.vehicle import VehicleParams
+
+NS_PER_S = 1_000_000_000
+
+
+def _integer_ratio(value: float, what: str, allowed: str) -> int:
+    k = round(value)
+    if k < 1 or abs(value - k) > 1e-9 * max(1.0, abs(value)):
+        raise SimConfigError(f"{what} (got {value!r}); allowed: {allowed}")
+    return int(k)
+
+
+class Simulator:
+    """A vehicle in a physics backend, stepped one sensor period at a time.
+
+    initial_position is the centre of mass (m, world). The body is a box resting on its
+    bottom face, so any z below half the body height (in particular z = 0) means "standing
+    on the ground": the centre is placed at body_size.z / 2. A negative z is an error.
+    The IMU sample of a frame is the average of the per-physics-step readings over the
+    sensor period (a real IMU integrates over its output period); its noise is drawn once
+    per frame. reset() does not rewind the noise generator.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        *,
+        backend: PhysicsBackend,
+        physics_rate: float = 1000.0,
+        sensor_rate: float = 500.0,
+        initial_position: Sequence[float] = (0.0, 0.0, 0.0),
+        initial_rotor_speed: float | None = None,
+        noise: NoiseModel | None = None,
+    ) -> None:
+        for name, rate in (("physics_rate", physics_rate), ("sensor_rate", sensor_rate)):
+            if not (math.isfinite(rate) and rate > 0.0):
+                raise SimConfigError(f"{name} must be a finite rate > 0 Hz, got {rate!r}")
+        self._physics_period_ns = _integer_ratio(
+            NS_PER_S / physics_rate,
+            "physics_rate: 1e9 / physics_rate must be a whole number of nanoseconds",
+            "rates whose period is an integer ns, e.g. 1000, 2000, 500, 250 Hz",
+        )
+        self._substeps = _integer_ratio(
+            physics_rate / sensor_rate,
+            f"sensor_rate must divide physics_rate = {physics_rate!r} Hz",
+            f"physics_rate / k for an integer k >= 1 (sensor_rate <= {physics_rate!r} Hz)",
+        )
+        self._dt = self._physics_period_ns / NS_PER_S
+        if not math.isclose(backend.dt, self._dt, rel_tol=1e-12):
+            raise SimConfigError(f"backend.dt = {backend.dt!r} s must equal 1 / physics_rate = {self._dt!r} s")
+        position = np.array(initial_position, dtype=float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise SimConfigError(f"initial_position must be three finite numbers (m), got {initial_position!r}")
+        if position[2] < 0.0:
+            raise SimConfigError(f"initial_position z must be >= 0 m (0 = on the ground), got {position[2]}")
+        position[2] = max(position[2], 0.5 * params.body_size[2])
+        speed = params.min_speed if initial_rotor_speed is None else float(initial_rotor_speed)
+        if not (math.isfinite(speed) and params.min_speed - 1e-9 <= speed <= params.max_speed + 1e-9):
+            limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
+            raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {speed}")
+
+        self._params = params
+        self._backend = backend
+        self._initial_state = RigidBodyState.at_rest(position)
+        self._initial_speed = speed
+        self._motors = MotorModel(params, dt=self._dt, initial_speed=speed)
+        # The noise model is bound here once; step() never branches on options.
+        self._imu = Imu(params.gravity, noise)
+        self.reset()
+
+    @property
+    def params(self) -> VehicleParams:
+        return self._params
+
+    @property
+    def physics_dt(self) -> float:
+        """Physics step, s."""
+        return self._dt
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per sensor period (per call to step)."""
+        return self._substeps
+
+    @property
+    def time_ns(self) -> int:
+        """Current sim time, ns (0 after construction or reset)."""
+        return self._time_ns
+
+    @property
+    def frame(self) -> SensorFrame:
+        """The SensorFrame describing the current time."""
+        return self._frame
+
+    @property
+    def state(self) -> RigidBodyState:
+        """Ground truth at the current time."""
+        return self._state
+
+    def reset(self) -> SensorFrame:
+        """Back to the initial state, time 0 and the initial rotor speed."""
+        self._backend.reset(self._initial_state)
+        self._motors.reset(self._initial_speed)
+        self._state = self._backend.state()
+        self._time_ns = 0
+        self._frame = SensorFrame(0, self._imu.measure_static(self._state), odometry(self._state), self._motors.speeds)
+        return self._frame
+
+    def step(self, command: np.ndarray | Sequence[float]) -> SensorFrame:
+        """Hold `command` ((n,) rotor speeds, rad/s) for one sensor period; return the new frame."""
+        cmd = np.asarray(command, dtype=float)
+        backend, motors, params = self._backend, self._motors, self._params
+        states = [self._state]
+        for _ in range(self._substeps):
+            speeds = motors.step(cmd)  # validates shape and finiteness; raises before any physics
+            forces, points, torque = rotor_loads(params, speeds)
+            backend.step(forces, points, torque)
+            states.append(backend.state())
+        state = states[-1]
+        if not (np.all(np.isfinite(state.position)) and np.all(np.isfinite(state.linear_velocity))):
+            raise SimError(f"physics diverged at t = {self._time_ns} ns: state is not finite")
+        self._state = state
+        self._time_ns += self._substeps * self._physics_period_ns
+        imu = self._imu.measure_steps(states, self._dt)
+        self._frame = SensorFrame(self._time_ns, imu, odometry(state), motors.speeds)
+        return self._frame
+
+    def close(self) -> None:
+        self._backend.close()
