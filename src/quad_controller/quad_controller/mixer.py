@@ -1,0 +1,81 @@
+"""Control allocation: rotor speeds <-> (total thrust, body torques), from the rotor geometry.
+
+Per rotor i at body position (x_i, y_i, 0) with thrust T_i = cT w_i^2 along +z:
+r x F gives tau_x = y_i T_i and tau_y = -x_i T_i; the reaction torque is
+reaction_sign_i cQ w_i^2 about +z (+1 for clockwise rotors, DESIGN.md sec. 3). So the wrench
+is linear in w^2: [T, tau_x, tau_y, tau_z] = A w^2.
+
+Saturation strategy (when A^-1 [T, tau] leaves [min_speed^2, max_speed^2]):
+1. thrust first: T is clamped to what n rotors can give and the thrust-only solution is kept;
+2. then roll/pitch torque, scaled by the largest factor in [0, 1] that keeps every rotor in
+   its range (direction preserved, so the vehicle still turns the right way, only slower);
+3. then yaw torque, scaled the same way into what is left (yaw is the weakest and least
+   urgent axis);
+4. a final clamp that only removes rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quad_msgs_bridge.vehicle import VehicleParams
+
+from .errors import ControllerError
+
+
+class Mixer:
+    def __init__(self, params: VehicleParams) -> None:
+        pos = params.rotor_positions
+        ct, cq = params.thrust_coefficient, params.torque_coefficient
+        n = len(pos)
+        self.allocation = np.vstack(
+            [
+                np.full(n, ct),
+                pos[:, 1] * ct,
+                -pos[:, 0] * ct,
+                params.reaction_signs * cq,
+            ]
+        )
+        if np.linalg.matrix_rank(self.allocation) < 4:
+            raise ControllerError(f"{params.source}: rotor layout cannot produce independent thrust, roll, pitch, yaw")
+        # pinv equals the inverse for n = 4 and gives the minimum-norm w^2 for n > 4.
+        self.inverse = np.linalg.pinv(self.allocation)
+        self.n = n
+        self.min_speed = params.min_speed
+        self.max_speed = params.max_speed
+        self._lo = params.min_speed**2
+        self._hi = params.max_speed**2
+        self._ct = ct
+
+    def wrench(self, speeds: np.ndarray) -> np.ndarray:
+        """[T (N), tau_x, tau_y, tau_z (N m)] produced by rotor speeds (rad/s)."""
+        w = np.asarray(speeds, dtype=float)
+        if w.shape != (self.n,) or not np.all(np.isfinite(w)):
+            raise ControllerError(f"speeds must be {self.n} finite numbers (rad/s), got {w!r}")
+        return self.allocation @ (w * w)
+
+    def speeds(self, thrust: float, torque: np.ndarray) -> np.ndarray:
+        """Rotor speeds (rad/s) for a total thrust (N) and body torque (N m), saturated."""
+        tau = np.asarray(torque, dtype=float)
+        if tau.shape != (3,) or not np.all(np.isfinite(tau)) or not np.isfinite(thrust):
+            raise ControllerError(f"thrust and torque must be finite (torque shape (3,)), got {thrust!r}, {tau!r}")
+        w2 = self.inverse @ np.concatenate(([thrust], tau))
+        if np.any(w2 < self._lo) or np.any(w2 > self._hi):
+            w2 = self._saturate(float(thrust), tau)
+        return np.sqrt(np.clip(w2, self._lo, self._hi))
+
+    def _saturate(self, thrust: float, tau: np.ndarray) -> np.ndarray:
+        t = min(max(thrust, self.n * self._ct * self._lo), self.n * self._ct * self._hi)
+        base = np.clip(self.inverse @ np.array([t, 0.0, 0.0, 0.0]), self._lo, self._hi)
+        base = base + self._fit(base, self.inverse @ np.array([0.0, tau[0], tau[1], 0.0]))
+        return base + self._fit(base, self.inverse @ np.array([0.0, 0.0, 0.0, tau[2]]))
+
+    def _fit(self, base: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """s delta with the largest s in [0, 1] keeping base + s delta within [lo, hi]."""
+        s = 1.0
+        for b, d in zip(base, delta, strict=True):
+            if d > 0.0:
+                s = min(s, (self._hi - b) / d)
+            elif d < 0.0:
+                s = min(s, (self._lo - b) / d)
+        return max(s, 0.0) * delta

@@ -1,0 +1,70 @@
+"""Euler angles (ZYX: yaw, then pitch, then roll) and quaternions (x, y, z, w).
+
+The body frame is FLU and the world ENU, so R(roll, pitch, yaw) = Rz(yaw) Ry(pitch) Rx(roll)
+maps body vectors to world vectors.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# Below this |cos(pitch)| the Euler-rate kinematics are singular (pitfall 7); the filter
+# only ever sees small tilts, so a floor is enough and keeps the numbers finite.
+_COS_PITCH_FLOOR = 1e-6
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Quaternion (x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll / 2.0), math.sin(roll / 2.0)
+    cp, sp = math.cos(pitch / 2.0), math.sin(pitch / 2.0)
+    cy, sy = math.cos(yaw / 2.0), math.sin(yaw / 2.0)
+    return np.array(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ]
+    )
+
+
+def quaternion_to_euler(q: np.ndarray) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) of a quaternion (x, y, z, w); it need not be normalised."""
+    x, y, z, w = (float(v) for v in np.asarray(q, dtype=float) / np.linalg.norm(q))
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    # Clip: rounding can push the argument a hair past +-1 at pitch +-90 deg.
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def euler_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Rotation matrix body -> world, Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def euler_rates(roll: float, pitch: float, rates: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) rates from body rates (p, q, r): the paper's sec. III matrix."""
+    p, q, r = (float(v) for v in rates)
+    sr, cr = math.sin(roll), math.cos(roll)
+    cp = math.cos(pitch)
+    if abs(cp) < _COS_PITCH_FLOOR:
+        cp = math.copysign(_COS_PITCH_FLOOR, cp)
+    tp = math.sin(pitch) / cp
+    return np.array([p + tp * (sr * q + cr * r), cr * q - sr * r, (sr * q + cr * r) / cp])

@@ -1,0 +1,187 @@
+"""Scenarios as data: initial state, duration and piecewise-constant setpoints on sim time.
+
+File format (config/scenarios/*.yaml), quantities as in the vehicle file::
+
+    name: paper
+    initial_state:
+      position: {value: [0.0, 0.0, 1.0], unit: m}
+      rotor_speed: hover          # or idle (minimum thrust speed), or {value: 3900, unit: RPM}
+    duration: {value: 6.0, unit: s}
+    setpoints:                    # all four channels; each a list of segments
+      altitude:
+        - {from: {value: 0.0, unit: s}, value: {value: 1.5, unit: m}}
+      roll:
+        - {from: {value: 0.0, unit: s}, value: {value: 0.0, unit: deg}}
+        - {from: {value: 1.0, unit: s}, value: {value: 10.0, unit: deg}}
+      pitch: [...]
+      yaw: [...]
+
+A segment holds its value from its ``from`` time until the next segment's; the first
+segment starts at 0 s and the times strictly increase.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.units import quantity
+from quad_msgs_bridge.vehicle import VehicleParams
+
+from .controller import Setpoint
+from .errors import ControllerError
+
+CHANNELS: dict[str, str] = {"altitude": "length", "roll": "angle", "pitch": "angle", "yaw": "angle"}
+_TOP_KEYS = ("name", "initial_state", "duration", "setpoints")
+_ROTOR_SPEED_WORDS = ("hover", "idle")
+
+
+@dataclass(frozen=True)
+class Segment:
+    start: float  # s
+    value: float  # SI (m or rad)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    initial_position: tuple[float, float, float]  # m, world ENU
+    rotor_speed: str | float  # "hover", "idle" or rad/s
+    duration: float  # s
+    altitude: tuple[Segment, ...]
+    roll: tuple[Segment, ...]
+    pitch: tuple[Segment, ...]
+    yaw: tuple[Segment, ...]
+    source: str = field(default="<memory>", compare=False)
+
+    def initial_rotor_speed(self, params: VehicleParams) -> float:
+        """rad/s of every rotor at t = 0."""
+        if self.rotor_speed == "hover":
+            return params.hover_speed
+        if self.rotor_speed == "idle":
+            return params.min_speed
+        speed = float(self.rotor_speed)
+        if not params.min_speed <= speed <= params.max_speed:
+            raise ConfigError(
+                f"{self.source}: initial_state.rotor_speed {speed:.1f} rad/s is outside the vehicle's "
+                f"range [{params.min_speed:.1f}, {params.max_speed:.1f}] rad/s"
+            )
+        return speed
+
+    def setpoint_at(self, t: float) -> Setpoint:
+        """The setpoint in force at sim time t (s); after the last segment its value holds."""
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0.0:
+            raise ControllerError(f"scenario time must be a finite number >= 0 s, got {t!r}")
+        return Setpoint(z=_at(self.altitude, t), roll=_at(self.roll, t), pitch=_at(self.pitch, t), yaw=_at(self.yaw, t))
+
+
+def _at(segments: tuple[Segment, ...], t: float) -> float:
+    value = segments[0].value
+    for seg in segments:
+        if seg.start > t:
+            break
+        value = seg.value
+    return value
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """``paper`` -> config/scenarios/paper.yaml; a path is used as it is."""
+    return resolve("scenarios", name_or_path)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read, convert and validate a scenario file; raise ConfigError naming file and key."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+    return scenario_from_mapping(data, source=str(path))
+
+
+def _keys(node: Any, allowed: tuple[str, ...], where: str) -> None:
+    if not isinstance(node, Mapping):
+        raise ConfigError(f"{where}: expected a mapping with the keys {', '.join(allowed)}, got {node!r}")
+    unknown = sorted(str(k) for k in set(node) - set(allowed))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(allowed)})")
+    missing = [k for k in allowed if k not in node]
+    if missing:
+        raise ConfigError(f"{where}: missing key {missing[0]!r}")
+
+
+def _single(node: Any, dimension: str, where: str) -> float:
+    value = quantity(node, dimension, where=where)
+    if isinstance(value, list):
+        raise ConfigError(f"{where}: expected a single number")
+    return value
+
+
+def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
+    _keys(data, _TOP_KEYS, source)
+    if not isinstance(data["name"], str) or not data["name"]:
+        raise ConfigError(f"{source}: name: expected a non-empty string, got {data['name']!r}")
+
+    init = data["initial_state"]
+    _keys(init, ("position", "rotor_speed"), f"{source}: initial_state")
+    position = quantity(init["position"], "length", where=f"{source}: initial_state.position")
+    if not isinstance(position, list) or len(position) != 3:
+        raise ConfigError(f"{source}: initial_state.position: expected three lengths [x, y, z]")
+    if position[2] < 0.0:
+        raise ConfigError(f"{source}: initial_state.position: z must be >= 0 m (the ground), got {position[2]}")
+    speed_node = init["rotor_speed"]
+    rotor_speed: str | float
+    if isinstance(speed_node, str):
+        if speed_node not in _ROTOR_SPEED_WORDS:
+            raise ConfigError(
+                f"{source}: initial_state.rotor_speed: expected hover, idle or {{value, unit}}, got {speed_node!r}"
+            )
+        rotor_speed = speed_node
+    else:
+        rotor_speed = _single(speed_node, "angular_rate", f"{source}: initial_state.rotor_speed")
+        if rotor_speed < 0.0:
+            raise ConfigError(f"{source}: initial_state.rotor_speed: must be >= 0, got {rotor_speed}")
+
+    duration = _single(data["duration"], "time", f"{source}: duration")
+    if not duration > 0.0:
+        raise ConfigError(f"{source}: duration: must be > 0 s, got {duration}")
+
+    sp = data["setpoints"]
+    _keys(sp, tuple(CHANNELS), f"{source}: setpoints")
+    channels = {ch: _segments(sp[ch], dim, f"{source}: setpoints.{ch}") for ch, dim in CHANNELS.items()}
+    return Scenario(
+        name=data["name"],
+        initial_position=(position[0], position[1], position[2]),
+        rotor_speed=rotor_speed,
+        duration=duration,
+        source=source,
+        **channels,
+    )
+
+
+def _segments(node: Any, dimension: str, where: str) -> tuple[Segment, ...]:
+    if not isinstance(node, list) or not node:
+        raise ConfigError(f"{where}: expected a non-empty list of {{from: ..., value: ...}} segments")
+    segments: list[Segment] = []
+    for i, entry in enumerate(node):
+        here = f"{where}[{i}]"
+        _keys(entry, ("from", "value"), here)
+        start = _single(entry["from"], "time", f"{here}.from")
+        value = _single(entry["value"], dimension, f"{here}.value")
+        if i == 0 and start != 0.0:
+            raise ConfigError(f"{here}.from: the first segment must start at 0 s, got {start} s")
+        if segments and not start > segments[-1].start:
+            raise ConfigError(f"{here}.from: times must strictly increase, got {start} s after {segments[-1].start} s")
+        segments.append(Segment(start, value))
+    return tuple(segments)

@@ -1,0 +1,132 @@
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from quad_controller.errors import ControllerError
+from quad_controller.scenario import load_scenario, scenario_path
+from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+
+DEG = math.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def params() -> VehicleParams:
+    return load_vehicle(default_vehicle())
+
+
+@pytest.fixture()
+def good() -> dict:
+    return yaml.safe_load(scenario_path("paper").read_text())
+
+
+def write(tmp_path: Path, data: object) -> Path:
+    path = tmp_path / "scn.yaml"
+    path.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return path
+
+
+def test_paper(params: VehicleParams) -> None:
+    s = load_scenario(scenario_path("paper"))
+    assert s.name == "paper"
+    assert s.initial_position == (0.0, 0.0, 1.0)
+    assert s.initial_rotor_speed(params) == pytest.approx(411.64, abs=0.01)
+    assert s.duration == 6.0
+    for t, roll in (
+        (0.0, 0.0),
+        (0.999, 0.0),
+        (1.0, 10.0),
+        (1.499, 10.0),
+        (1.5, -10.0),
+        (1.999, -10.0),
+        (2.0, 0.0),
+        (9.0, 0.0),
+    ):
+        sp = s.setpoint_at(t)
+        assert sp.roll == pytest.approx(roll * DEG), t
+        assert (sp.z, sp.pitch, sp.yaw) == (1.5, 0.0, 0.0)
+
+
+def test_takeoff(params: VehicleParams) -> None:
+    s = load_scenario(scenario_path("takeoff"))
+    assert s.initial_position[2] == 0.0
+    assert s.initial_rotor_speed(params) == pytest.approx(params.min_speed)
+    assert s.setpoint_at(0.0).z == 1.0
+    assert s.duration == 6.0
+
+
+def test_numeric_rotor_speed(tmp_path: Path, good: dict, params: VehicleParams) -> None:
+    good["initial_state"]["rotor_speed"] = {"value": 3900.0, "unit": "RPM"}
+    s = load_scenario(write(tmp_path, good))
+    assert s.initial_rotor_speed(params) == pytest.approx(3900.0 * 2 * math.pi / 60)
+    good["initial_state"]["rotor_speed"] = {"value": 9000.0, "unit": "RPM"}
+    s = load_scenario(write(tmp_path, good))
+    with pytest.raises(ConfigError, match=r"scn\.yaml: initial_state\.rotor_speed 942\.5 rad/s is outside"):
+        s.initial_rotor_speed(params)
+
+
+def seg(t: float, v: float, unit: str = "deg") -> dict:
+    return {"from": {"value": t, "unit": "s"}, "value": {"value": v, "unit": unit}}
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda d: d.update(speed=1), r"scn\.yaml: unknown key 'speed' \(allowed: name, initial_state"),
+        (lambda d: d["setpoints"].pop("yaw"), r"scn\.yaml: setpoints: missing key 'yaw'"),
+        (lambda d: d["setpoints"].update(thrust=[]), r"setpoints: unknown key 'thrust'"),
+        (
+            lambda d: d["setpoints"].update(roll=[seg(0, 0), seg(1.0, 10), seg(1.0, -10)]),
+            r"setpoints\.roll\[2\]\.from: times must strictly increase, got 1\.0 s after 1\.0 s",
+        ),
+        (
+            lambda d: d["setpoints"].update(roll=[seg(0.5, 0)]),
+            r"setpoints\.roll\[0\]\.from: the first segment must start at 0 s",
+        ),
+        (
+            lambda d: d["setpoints"].update(altitude=[seg(0, 1.5, "deg")]),
+            r"setpoints\.altitude\[0\]\.value: unit 'deg' is not a length unit",
+        ),
+        (lambda d: d["setpoints"].update(pitch=[]), r"setpoints\.pitch: expected a non-empty list"),
+        (
+            lambda d: d["setpoints"]["roll"][1].update(at=1),
+            r"setpoints\.roll\[1\]: unknown key 'at' \(allowed: from, value\)",
+        ),
+        (lambda d: d["initial_state"].update(rotor_speed="fast"), r"initial_state\.rotor_speed: expected hover, idle"),
+        (
+            lambda d: d["initial_state"].update(position={"value": [0, 0], "unit": "m"}),
+            r"initial_state\.position: expected three lengths",
+        ),
+        (
+            lambda d: d["initial_state"].update(position={"value": [0, 0, -1], "unit": "m"}),
+            r"initial_state\.position: z must be >= 0",
+        ),
+        (lambda d: d.update(duration={"value": 0, "unit": "s"}), r"scn\.yaml: duration: must be > 0 s"),
+        (lambda d: d.update(duration={"value": 6, "unit": "min"}), r"duration: unit 'min' is not a time unit"),
+        (lambda d: d.update(name=""), r"scn\.yaml: name: expected a non-empty string"),
+    ],
+)
+def test_bad_files(tmp_path: Path, good: dict, mutate, message: str) -> None:
+    mutate(good)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(write(tmp_path, good))
+
+
+def test_invalid_yaml_and_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"scn\.yaml: invalid YAML"):
+        load_scenario(write(tmp_path, "a: {b\n"))
+    with pytest.raises(ConfigError, match=r"scn\.yaml: expected a mapping"):
+        load_scenario(write(tmp_path, "[1, 2]\n"))
+    with pytest.raises(ConfigError, match=r"nope\.yaml: cannot read scenario file"):
+        load_scenario(tmp_path / "nope.yaml")
+    with pytest.raises(ConfigError, match=r"no scenario named 'nope'"):
+        scenario_path("nope")
+
+
+@pytest.mark.parametrize("t", [-0.1, math.nan])
+def test_bad_time(t: float) -> None:
+    with pytest.raises(ControllerError, match="scenario time must be a finite number >= 0"):
+        load_scenario(scenario_path("paper")).setpoint_at(t)
