@@ -1,6 +1,5 @@
 """ament_python package quad_controller: built by colcon in ros_ws/, installed editable in .venv/."""
 
-from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -18,5 +17,11 @@ setup(
     zip_safe=True,
     description="Complementary filter, PID altitude/attitude controller, mixer and scenario setpoints as ROS 2 nodes",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["filter_node = quad_controller.filter_node:main", "pid_node = quad_controller.pid_node:main", "setpoint_node = quad_controller.setpoint_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "filter_node = quad_controller.filter_node:main",
+            "pid_node = quad_controller.pid_node:main",
+            "setpoint_node = quad_controller.setpoint_node:main",
+        ]
+    },
 )

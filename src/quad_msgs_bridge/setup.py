@@ -13,8 +13,11 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        # The repository's config/ is shipped here so an installed node finds its defaults.
-        *[(f"share/{PACKAGE}/config/{d}", glob(f"../../config/{d}/*.yaml")) for d in ("vehicles", "scenarios", "controller")],
+        # config is a symlink to the repository's config/, shipped here so an installed node finds its defaults.
+        *[
+            (f"share/{PACKAGE}/config/{d}", sorted(glob(f"config/{d}/*.yaml")))
+            for d in ("vehicles", "scenarios", "controller")
+        ],
     ],
     install_requires=["setuptools"],
     zip_safe=True,

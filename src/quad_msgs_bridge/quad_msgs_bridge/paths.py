@@ -48,3 +48,8 @@ def resolve(kind: str, name_or_path: str, *, suffix: str = ".yaml") -> Path:
 
 def default_vehicle() -> Path:
     return resolve("vehicles", "hummingbird")
+
+
+def workspace_install() -> Path:
+    """``ros_ws/install`` of this checkout (built by ``make setup``)."""
+    return config_dir().parent / "ros_ws" / "install"

@@ -39,7 +39,7 @@ def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
         raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
     units = DIMENSIONS[dimension]
     unit = node["unit"]
-    if unit not in units:
+    if not isinstance(unit, str) or unit not in units:
         allowed = ", ".join(sorted(units))
         raise ConfigError(f"{where}: unit {unit!r} is not a {dimension} unit (allowed: {allowed})")
     factor = units[unit]

@@ -125,6 +125,8 @@ def load_vehicle(path: str | Path) -> VehicleParams:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read vehicle file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -148,6 +150,10 @@ def vehicle_from_mapping(data: Any, *, source: str = "<memory>") -> VehicleParam
             raise ConfigError(f"{source}: {key}: expected a single number")
         return value
 
+    def q_sub(key: str, sub_key: str, node: Mapping[str, Any], dim: str) -> float:
+        # The parts of inertia, thrust_limits and motor_time_constant are single numbers too.
+        return q(f"{key}.{sub_key}", dim, node[sub_key])
+
     def sub(key: str, names: tuple[str, ...]) -> Mapping[str, Any]:
         node = data[key]
         if not isinstance(node, Mapping) or set(node) != set(names):
@@ -155,9 +161,7 @@ def vehicle_from_mapping(data: Any, *, source: str = "<memory>") -> VehicleParam
         return node
 
     inertia_node = sub("inertia", ("xx", "yy", "zz"))
-    inertia = tuple(
-        quantity(inertia_node[a], "inertia", where=f"{source}: inertia.{a}") for a in ("xx", "yy", "zz")
-    )
+    inertia = tuple(q_sub("inertia", a, inertia_node, "inertia") for a in ("xx", "yy", "zz"))
     limits = sub("thrust_limits", ("min", "max"))
     lag = sub("motor_time_constant", ("up", "down"))
     arm = q("arm_length", "length")
@@ -173,10 +177,10 @@ def vehicle_from_mapping(data: Any, *, source: str = "<memory>") -> VehicleParam
         arm_length=arm,
         thrust_coefficient=q("thrust_coefficient", "thrust_coefficient"),
         torque_coefficient=q("torque_coefficient", "torque_coefficient"),
-        min_thrust=quantity(limits["min"], "force", where=f"{source}: thrust_limits.min"),  # type: ignore[arg-type]
-        max_thrust=quantity(limits["max"], "force", where=f"{source}: thrust_limits.max"),  # type: ignore[arg-type]
-        motor_time_constant_up=quantity(lag["up"], "time", where=f"{source}: motor_time_constant.up"),  # type: ignore[arg-type]
-        motor_time_constant_down=quantity(lag["down"], "time", where=f"{source}: motor_time_constant.down"),  # type: ignore[arg-type]
+        min_thrust=q_sub("thrust_limits", "min", limits, "force"),
+        max_thrust=q_sub("thrust_limits", "max", limits, "force"),
+        motor_time_constant_up=q_sub("motor_time_constant", "up", lag, "time"),
+        motor_time_constant_down=q_sub("motor_time_constant", "down", lag, "time"),
         gravity=q("gravity", "acceleration"),
         rotors=rotors,
         body_size=tuple(body_size),  # type: ignore[arg-type]
@@ -220,7 +224,7 @@ def validate(p: VehicleParams) -> None:
             raise ConfigError(f"{s}: {key} must be > 0, got {value}")
 
     positive("mass", p.mass)
-    for axis, value in zip(("xx", "yy", "zz"), p.inertia):
+    for axis, value in zip(("xx", "yy", "zz"), p.inertia, strict=False):
         positive(f"inertia.{axis}", value)
     ixx, iyy, izz = p.inertia
     if ixx + iyy < izz or iyy + izz < ixx or izz + ixx < iyy:
@@ -239,5 +243,5 @@ def validate(p: VehicleParams) -> None:
     positive("motor_time_constant.down", p.motor_time_constant_down)
     positive("gravity", p.gravity)
     positive("rotor_radius", p.rotor_radius)
-    for axis, value in zip("xyz", p.body_size):
+    for axis, value in zip("xyz", p.body_size, strict=False):
         positive(f"body_size.{axis}", value)

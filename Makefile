@@ -1,0 +1,49 @@
+# make fly  - the paper's test flight (sets everything up first)
+# make test - lint, type check and the test suite (sets everything up first)
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PKGS   := src/quad_msgs_bridge src/quad_sim src/quad_controller
+VENV_STAMP := $(VENV)/.installed
+WS_STAMP   := ros_ws/install/.built
+FLY_ARGS   ?=
+PYTEST_ARGS ?=
+
+# DDS stays on loopback unless the caller chose otherwise (DESIGN.md pitfall 10).
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: setup fly test lint typecheck pytest clean
+
+setup: $(WS_STAMP)
+
+$(VENV_STAMP): requirements.txt $(addsuffix /setup.py,$(PKGS))
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation $(addprefix -e ,$(PKGS))
+	touch $@
+
+# --symlink-install: the built packages point at src/, so editing Python needs
+# no rebuild; new files in config/ or changed package metadata do.
+$(WS_STAMP): $(VENV_STAMP) $(wildcard $(addsuffix /package.xml,$(PKGS)) $(addsuffix /setup.cfg,$(PKGS)) config/*/*.yaml)
+	cd ros_ws && ../$(BIN)/colcon --log-base log build --merge-install --symlink-install \
+		--event-handlers console_direct- summary+ > /dev/null
+	touch $@
+
+fly: setup
+	$(BIN)/quadsim fly $(FLY_ARGS)
+
+lint: setup
+	$(BIN)/ruff check src test
+	$(BIN)/ruff format --check src test
+
+typecheck: setup
+	$(BIN)/mypy
+
+pytest: setup
+	$(BIN)/pytest $(PYTEST_ARGS)
+
+test: lint typecheck pytest
+
+clean:
+	rm -rf ros_ws/build ros_ws/install ros_ws/log

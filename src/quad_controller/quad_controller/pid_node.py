@@ -1,0 +1,146 @@
+"""pid_node: altitude and attitude PID, closing the loop over the topic contract.
+
+Computes one command per state stamp: once it holds odom(t), imu/data(t) (unless
+attitude comes from ground truth) and, in lockstep, setpoint(t), it publishes
+command/motor_speed stamped t. A re-sent odom(t) gets the same command again.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from quad_msgs_bridge import contract, conversions
+from quad_msgs_bridge.errors import ConfigError, MessageError
+from quad_msgs_bridge.paths import default_vehicle, resolve
+from quad_msgs_bridge.runtime import RateLimitedLog, run_node
+from quad_msgs_bridge.vehicle import load_vehicle
+
+from .controller import AltitudeAttitudeController, ControllerInput, Setpoint
+from .gains import load_gains
+from .rotations import euler_to_matrix, quaternion_to_euler
+
+
+class AttitudeSource(enum.Enum):
+    FILTER = "filter"  # imu/data orientation, as in the paper
+    GROUND_TRUTH = "ground_truth"  # odom orientation and body rates
+
+
+class PidNode(Node):
+    def __init__(self) -> None:
+        super().__init__("pid_node")
+        declare = {
+            "params_file": ("", "vehicle parameter file; empty = the bundled Hummingbird"),
+            "gains_file": ("", "controller gains file; empty = config/controller/pid.yaml"),
+            "attitude_source": ("filter", "filter (imu/data) or ground_truth (odom)"),
+            "wait_for_setpoint": (True, "in lockstep, wait for the setpoint stamped with the state's time"),
+        }
+        for name, (default, text) in declare.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        p = self.get_parameter
+        self.vehicle = load_vehicle(str(p("params_file").value) or default_vehicle())
+        gains = load_gains(resolve("controller", str(p("gains_file").value) or "pid"))
+        try:
+            self.source = AttitudeSource(str(p("attitude_source").value))
+        except ValueError:
+            raise ConfigError(
+                f"attitude_source: unknown {p('attitude_source').value!r} (allowed: filter, ground_truth)"
+            ) from None
+        self.wait_for_setpoint = bool(p("wait_for_setpoint").value)
+        self.controller = AltitudeAttitudeController(self.vehicle, gains)
+        self.log = RateLimitedLog(self)
+        self.imu: conversions.ImuReading | None = None
+        self.odom: conversions.OdometryReading | None = None
+        self.setpoint: conversions.SetpointReading | None = None
+        self.last_ns: int | None = None
+        self.last_msg = None
+
+        self.pub = self.create_publisher(
+            contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, contract.MOTOR_COMMAND.publisher_qos
+        )
+        self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, self._on_odom, contract.ODOM.qos)
+        self.create_subscription(
+            contract.SETPOINT.msg_type, contract.SETPOINT.name, self._on_setpoint, contract.SETPOINT.qos
+        )
+        if self.source is AttitudeSource.FILTER:
+            self.create_subscription(contract.IMU.msg_type, contract.IMU.name, self._on_imu, contract.IMU.qos)
+        self.get_logger().info(f"PID on {self.source.value} attitude, wait_for_setpoint={self.wait_for_setpoint}")
+
+    def _on_odom(self, msg: object) -> None:
+        try:
+            reading = conversions.read_odometry(msg)
+        except MessageError as exc:
+            self.log.warn("bad-odom", f"odom rejected: {exc}")
+            return
+        if reading.stamp_ns == self.last_ns and self.last_msg is not None:
+            self.pub.publish(self.last_msg)  # the simulator re-sent this step: answer again
+            return
+        self.odom = reading
+        self._try_step()
+
+    def _on_imu(self, msg: object) -> None:
+        try:
+            self.imu = conversions.read_imu(msg)
+        except MessageError as exc:
+            self.log.warn("bad-imu", f"imu/data rejected: {exc}")
+            return
+        self._try_step()
+
+    def _on_setpoint(self, msg: object) -> None:
+        try:
+            self.setpoint = conversions.read_setpoint(msg)
+        except MessageError as exc:
+            self.log.warn("bad-setpoint", f"setpoint rejected: {exc}")
+            return
+        self._try_step()
+
+    def _try_step(self) -> None:
+        odom, sp = self.odom, self.setpoint
+        if odom is None or sp is None:
+            return
+        t = odom.stamp_ns
+        if self.last_ns is not None and t <= self.last_ns:
+            return
+        if self.wait_for_setpoint and sp.stamp_ns != t:
+            return
+        if self.source is AttitudeSource.FILTER:
+            if self.imu is None or self.imu.stamp_ns != t or self.imu.orientation is None:
+                return
+            roll, pitch, yaw = quaternion_to_euler(self.imu.orientation)
+            rates = self.imu.angular_velocity
+        else:
+            roll, pitch, yaw = quaternion_to_euler(odom.orientation)
+            rates = odom.angular_velocity
+        # The twist is in base_link; the altitude loop wants the world vertical speed.
+        vz = float((euler_to_matrix(*quaternion_to_euler(odom.orientation)) @ odom.linear_velocity)[2])
+        state = ControllerInput(
+            roll=roll,
+            pitch=pitch,
+            yaw=yaw,
+            p=float(rates[0]),
+            q=float(rates[1]),
+            r=float(rates[2]),
+            z=float(odom.position[2]),
+            vz=vz,
+        )
+        sp_roll, sp_pitch, sp_yaw = quaternion_to_euler(sp.orientation)
+        setpoint = Setpoint(z=sp.altitude, roll=sp_roll, pitch=sp_pitch, yaw=sp_yaw)
+        dt = 0.0 if self.last_ns is None else (t - self.last_ns) * 1e-9
+        speeds = self.controller.update(setpoint, state, dt)
+        if not np.isfinite(speeds).all():
+            self.log.warn("nan", f"controller produced {speeds}; not sent")
+            return
+        self.last_ns = t
+        self.last_msg = conversions.speeds_msg(stamp_ns=t, names=self.vehicle.rotor_names, speeds=speeds)
+        self.pub.publish(self.last_msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PidNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

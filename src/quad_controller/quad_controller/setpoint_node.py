@@ -1,0 +1,51 @@
+"""setpoint_node: plays a scenario file on sim time, one setpoint per /clock tick.
+
+Each setpoint carries the stamp of the clock message it answers, so in lockstep
+the controller can wait for the setpoint of exactly the step it is closing.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from quad_msgs_bridge import contract, conversions
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.runtime import run_node
+
+from .rotations import euler_to_quaternion
+from .scenario import load_scenario
+
+
+class SetpointNode(Node):
+    def __init__(self) -> None:
+        super().__init__("setpoint_node")
+        self.declare_parameter(
+            "scenario", "paper", ParameterDescriptor(description="scenario name in config/scenarios/ or a path")
+        )
+        self.declare_parameter("time_offset", 0.0, ParameterDescriptor(description="s added to sim time"))
+        self.scenario = load_scenario(resolve("scenarios", str(self.get_parameter("scenario").value)))
+        self.offset_ns = round(float(self.get_parameter("time_offset").value) * 1e9)
+        self.pub = self.create_publisher(
+            contract.SETPOINT.msg_type, contract.SETPOINT.name, contract.SETPOINT.publisher_qos
+        )
+        self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.CLOCK.qos)
+        self.get_logger().info(f"playing scenario {self.scenario.name!r}")
+
+    def _on_clock(self, msg: Clock) -> None:
+        stamp_ns = conversions.stamp_to_ns(msg.clock)
+        sp = self.scenario.setpoint_at((stamp_ns + self.offset_ns) * 1e-9)
+        self.pub.publish(
+            conversions.setpoint_msg(
+                stamp_ns=stamp_ns, altitude=sp.z, orientation=euler_to_quaternion(sp.roll, sp.pitch, sp.yaw)
+            )
+        )
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SetpointNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,75 @@
+"""The topic contract (DESIGN.md sec. 4): names, types, QoS and frame ids, in one place.
+
+Names are relative, so a vehicle under a namespace (``/quad0/odom``) needs no
+change here; only ``/clock`` is absolute. Any ROS 2 client that follows this
+table can replace one of our nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+# Frames (REP-103/105): world ENU, body FLU; the IMU sits at the body origin.
+WORLD_FRAME = "odom"
+BODY_FRAME = "base_link"
+IMU_FRAME = "imu_link"
+
+# A lockstep step is a handful of messages, but a recorder or monitor may lag
+# behind the chain by hundreds of steps on a loaded 2-core machine; a deep
+# reliable history keeps it from losing any while the simulator runs ahead.
+LOCKSTEP_DEPTH = 1000
+
+# What the nodes of the chain subscribe with: reliable, and no backlog, since a
+# controller that joins late must answer the current step, not old ones.
+RELIABLE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=LOCKSTEP_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# What every publisher offers: the same, plus the last LOCKSTEP_DEPTH messages
+# for a reader that asks for them. Discovery is not symmetric: the simulator
+# can see a new reader before that reader accepts its data, so without this an
+# observer could miss the first step of a run. Volatile readers still match.
+PUBLISHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=LOCKSTEP_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# What observers (a monitor, a recorder, the tests) subscribe with: the backlog too.
+OBSERVER = PUBLISHED
+# rclpy's own time source subscribes best effort, volatile, depth 1; a reliable
+# transient-local publisher serves it and our subscribers alike.
+CLOCK_QOS = RELIABLE
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str
+    msg_type: Any
+    qos: QoSProfile  # for subscribers in the chain
+    description: str
+    publisher_qos: QoSProfile = field(default_factory=lambda: PUBLISHED)
+
+
+CLOCK = Topic("/clock", Clock, CLOCK_QOS, "sim time, one message per sensor step")
+IMU_RAW = Topic("imu/data_raw", Imu, RELIABLE, "gyro and specific force in imu_link; orientation_covariance[0] = -1")
+IMU = Topic("imu/data", Imu, RELIABLE, "imu/data_raw with the complementary filter's orientation")
+ODOM = Topic("odom", Odometry, RELIABLE, "ground truth; pose in odom, twist in base_link")
+MOTOR_SPEEDS = Topic("motor_speeds", JointState, RELIABLE, "measured rotor speeds after motor dynamics, rad/s")
+MOTOR_COMMAND = Topic(
+    "command/motor_speed", JointState, RELIABLE, "rotor speed command, rad/s; stamp = sim time of the state it answers"
+)
+SETPOINT = Topic(
+    "setpoint", PoseStamped, RELIABLE, "altitude (position.z) and attitude (orientation) reference; x, y unused"
+)
+
+ALL_TOPICS = (CLOCK, IMU_RAW, IMU, ODOM, MOTOR_SPEEDS, MOTOR_COMMAND, SETPOINT)

@@ -1,0 +1,143 @@
+"""The one way every node of the project starts, spins and stops.
+
+Nodes stay thin: they build their core objects in the constructor (refusing to
+start on a bad config) and this module owns rclpy's life cycle, the executor,
+the loopback default for DDS discovery and the mapping of errors to exit codes.
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+import sys
+import time
+from collections.abc import Callable, MutableMapping
+from typing import Protocol
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from .errors import BridgeError
+
+DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+
+# Exit codes shared by nodes and the CLI.
+EXIT_OK = 0
+EXIT_ERROR = 1
+EXIT_CONFIG = 2
+EXIT_LOCKSTEP_TIMEOUT = 3
+
+
+def localhost_default(env: MutableMapping[str, str] = os.environ) -> None:
+    """Keep DDS discovery on loopback unless the user chose a range (DESIGN pitfall 10).
+
+    The deprecated ROS_LOCALHOST_ONLY is dropped when we set the new variable:
+    set beside it, rcl warns and lets the old one win.
+    """
+    if DISCOVERY_VAR not in env:
+        env[DISCOVERY_VAR] = "LOCALHOST"
+        env.pop("ROS_LOCALHOST_ONLY", None)
+
+
+class RunFailed(BridgeError):
+    """A node ended its run on purpose with a non-zero exit code and a message."""
+
+    def __init__(self, message: str, code: int = EXIT_ERROR) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+class Runnable(Protocol):
+    """A node that drives its own loop (the simulator) instead of plain spinning."""
+
+    def run(self, executor: rclpy.executors.Executor) -> None: ...
+
+
+class ExecutorKind(enum.Enum):
+    EVENTS = "events"
+    SINGLE_THREADED = "single"
+
+
+def make_executor(kind: ExecutorKind = ExecutorKind.EVENTS) -> rclpy.executors.Executor:
+    """The nodes of the lockstep chain use EventsExecutor, driven with spin_once.
+
+    It costs about a third less per message than the SingleThreadedExecutor here
+    (DESIGN pitfall 9). Observers (the fly monitor, tests) use the
+    SingleThreadedExecutor: measured here, an EventsExecutor in the observing
+    process received nothing of the first ~3 s of a run, while the
+    SingleThreadedExecutor received every message. In the chain a missed
+    message is harmless, the simulator re-sends the step.
+    """
+    if kind is ExecutorKind.SINGLE_THREADED:
+        return rclpy.executors.SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def spin_until_shutdown(executor: rclpy.executors.Executor) -> None:
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Init rclpy, build the node, spin (or run) it, and always clean up; return an exit code."""
+    localhost_default()
+    rclpy.init(args=sys.argv if args is None else args)
+    node: Node | None = None
+    code = EXIT_OK
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        run = getattr(node, "run", None)
+        if callable(run):
+            run(executor)
+        else:
+            spin_until_shutdown(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RunFailed as exc:
+        _report(node, str(exc))
+        code = exc.code
+    except BridgeError as exc:
+        # ConfigError and friends: a node refuses to start rather than fly a bad vehicle.
+        _report(node, str(exc))
+        code = EXIT_CONFIG
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def _report(node: Node | None, message: str) -> None:
+    if node is not None:
+        node.get_logger().error(message)
+    else:
+        print(f"error: {message}", file=sys.stderr, flush=True)
+
+
+class RateLimitedLog:
+    """Log each kind of problem once, then at most once per ``period`` wall seconds.
+
+    rclpy's throttle follows the node's clock, which is sim time here and may
+    stand still in lockstep, so this uses the monotonic wall clock.
+    """
+
+    def __init__(self, node: Node, *, period: float = 1.0) -> None:
+        self._node = node
+        self._period = period
+        self._last: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+
+    def warn(self, kind: str, message: str) -> None:
+        self.counts[kind] = self.counts.get(kind, 0) + 1
+        now = time.monotonic()
+        last = self._last.get(kind)
+        if last is None or now - last >= self._period:
+            self._last[kind] = now
+            suffix = f" ({self.counts[kind]} so far)" if self.counts[kind] > 1 else ""
+            self._node.get_logger().warning(f"{message}{suffix}")

@@ -1,0 +1,1 @@
+"""The ``quadsim`` command line: one module per verb over shared helpers."""

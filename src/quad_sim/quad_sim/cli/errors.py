@@ -1,0 +1,9 @@
+"""Errors of the command line; main.py is the one place that maps them to exit codes."""
+
+
+class CliError(Exception):
+    """A user-facing failure: printed as one line, exit code ``code``."""
+
+    def __init__(self, message: str, code: int = 2) -> None:
+        super().__init__(message)
+        self.code = code

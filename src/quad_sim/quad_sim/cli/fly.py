@@ -1,0 +1,226 @@
+"""``quadsim fly``: the paper's test flight (or any scenario) over the real node graph."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import Executor
+from rclpy.signals import SignalHandlerOptions
+
+from quad_controller.scenario import Scenario, load_scenario
+from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.runtime import ExecutorKind, localhost_default, make_executor
+from quad_msgs_bridge.vehicle import load_vehicle
+
+from .errors import CliError
+from .graph import Graph, NodeSpec
+from .monitor import Monitor
+from .summary import Summary, summarize
+
+SENSOR_RATE = 500.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="paper", help="name in config/scenarios/ or a path (default: paper)")
+    parser.add_argument("--duration", type=float, default=None, help="sim seconds (default: the scenario's)")
+    parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<scenario>-<time>)")
+    parser.add_argument("--gui", action="store_true", help="open the PyBullet window (needs a display)")
+    parser.add_argument(
+        "--realtime",
+        type=float,
+        nargs="?",
+        const=1.0,
+        default=None,
+        metavar="FACTOR",
+        help="free-run at FACTOR x real time instead of lockstep (default factor 1)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument(
+        "--attitude-source",
+        choices=("filter", "ground_truth"),
+        default="filter",
+        help="what the PID closes the attitude loop on (default: filter, as in the paper)",
+    )
+    parser.add_argument("--params-file", default="", help="vehicle file (default: the Hummingbird)")
+    parser.add_argument("--lockstep-timeout", type=float, default=20.0, help="wall seconds (default 20)")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespace, duration: float) -> list[NodeSpec]:
+    vehicle = load_vehicle(args.params_file) if args.params_file else None
+    lockstep = args.realtime is None
+    common = {"use_sim_time": True}
+    sim = {
+        **common,
+        "lockstep": lockstep,
+        "lockstep_timeout": float(args.lockstep_timeout),
+        "real_time_factor": float(args.realtime or 1.0),
+        "initial_position": [float(v) for v in scenario.initial_position],
+        "initial_rotor_speed": float(scenario.initial_rotor_speed(vehicle) if vehicle else _default_speed(scenario)),
+        "duration": float(duration),
+        "gui": bool(args.gui),
+        "seed": int(args.seed),
+        "sensor_rate": SENSOR_RATE,
+        # The PID node and our monitor read odom; wait for both so the run is whole.
+        "wait_for_subscribers": 2,
+    }
+    if args.params_file:
+        sim["params_file"] = str(args.params_file)
+    pid = {**common, "attitude_source": args.attitude_source, "wait_for_setpoint": lockstep}
+    if args.params_file:
+        pid["params_file"] = str(args.params_file)
+    return [
+        NodeSpec("sim_node", "quad_sim.sim_node", sim),
+        NodeSpec("filter_node", "quad_controller.filter_node", dict(common)),
+        NodeSpec("pid_node", "quad_controller.pid_node", pid),
+        NodeSpec("setpoint_node", "quad_controller.setpoint_node", {**common, "scenario": str(scenario_path)}),
+    ]
+
+
+def _default_speed(scenario: Scenario) -> float:
+    from quad_msgs_bridge.paths import default_vehicle
+
+    return scenario.initial_rotor_speed(load_vehicle(default_vehicle()))
+
+
+def fly(args: argparse.Namespace) -> int:
+    try:
+        scenario_path = resolve("scenarios", args.scenario)
+        scenario = load_scenario(scenario_path)
+    except ConfigError as exc:
+        raise CliError(str(exc)) from None
+    duration = args.duration if args.duration is not None else scenario.duration
+    if not duration > 0:
+        raise CliError(f"--duration must be > 0 s, got {duration}")
+    out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
+    out.mkdir(parents=True, exist_ok=True)
+    specs = graph_specs(scenario, scenario_path, args, duration)
+
+    localhost_default()
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    monitor = Monitor()
+    executor = make_executor(ExecutorKind.SINGLE_THREADED)
+    executor.add_node(monitor)
+    interrupted = False
+    failure: CliError | None = None
+    started = time.monotonic()
+    try:
+        with Graph(specs, log_dir=out / "logs") as graph:
+            _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
+            try:
+                _watch(graph, monitor, executor, duration, args)
+            except KeyboardInterrupt:
+                interrupted = True
+                _say("\ninterrupted: stopping every node", args, force=True)
+            except CliError as exc:
+                failure = exc
+    finally:
+        executor.remove_node(monitor)
+        monitor.destroy_node()
+        rclpy.shutdown()
+    data: dict[str, object] = {
+        "scenario": scenario.name,
+        "duration": duration,
+        "lockstep": args.realtime is None,
+        "startup_time": (monitor.first_wall - started) if monitor.first_wall else None,
+        "interrupted": interrupted,
+        "failure": str(failure) if failure else None,
+    }
+    try:
+        wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
+        summary = summarize(monitor.record, wall_time=wall, sensor_period=1.0 / SENSOR_RATE)
+    except ValueError as exc:
+        # Stopped before the first steps: say so in the file rather than leave none.
+        data["summary_error"] = str(exc)
+        (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
+        _say(f"no figures: {exc}", args, force=True)
+    else:
+        data.update(summary.to_dict())
+        (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
+        _print_summary(summary, out)
+    if failure is not None:
+        raise failure
+    return 130 if interrupted else 0
+
+
+def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, args: argparse.Namespace) -> None:
+    """Spin the monitor until the simulator ends its run; raise CliError when a node dies."""
+    last_check = last_print = time.monotonic()
+    sim = graph.get("sim_node")
+    while True:
+        executor.spin_once(timeout_sec=0.05)
+        now = time.monotonic()
+        if now - last_check < 0.1:
+            continue
+        last_check = now
+        if sim.process.poll() == 0:
+            _drain(executor, monitor)
+            _progress(monitor, duration, args, end="\n")
+            return
+        dead = graph.exited()
+        if dead:
+            r = dead[0]
+            raise CliError(
+                f"{r.spec.name} exited with code {r.process.returncode}; last lines of {r.log_path}:\n{r.tail()}", 1
+            )
+        if now - last_print >= 0.5:
+            last_print = now
+            _progress(monitor, duration, args)
+
+
+def _drain(executor: Executor, monitor: Monitor, quiet_for: float = 0.5) -> None:
+    """Take the messages still in flight after the simulator has ended."""
+
+    def count() -> int:
+        r = monitor.record
+        return sum(x.received for x in (r.clock, r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint))
+
+    seen, last = count(), time.monotonic()
+    while time.monotonic() - last < quiet_for:
+        executor.spin_once(timeout_sec=0.05)
+        if count() != seen:
+            seen, last = count(), time.monotonic()
+
+
+def _progress(monitor: Monitor, duration: float, args: argparse.Namespace, end: str = "") -> None:
+    t = monitor.sim_time
+    first = monitor.first_wall
+    rtf = t / (time.monotonic() - first) if first and t > 0 else 0.0
+    # A terminal gets one line rewritten in place; a log file gets one line per report.
+    tty = sys.stderr.isatty()
+    line = f"  sim time {t:6.2f} / {duration:g} s   real-time factor {rtf:5.2f}x"
+    _say(("\r" if tty else "") + line, args, end=end if tty else "\n")
+
+
+def _say(text: str, args: argparse.Namespace, *, end: str = "\n", force: bool = False) -> None:
+    if force or not args.quiet:
+        print(text, end=end, file=sys.stderr, flush=True)
+
+
+def _print_summary(s: Summary, out: Path) -> None:
+    lines = [
+        f"altitude: {s.altitude_start:.3f} -> {s.altitude_setpoint:.3f} m, rise time "
+        + (f"{s.altitude_rise_time:.2f} s" if s.altitude_rise_time is not None else "n/a")
+        + f", overshoot {s.altitude_overshoot_percent:.1f} %, final error {s.altitude_final_error * 100:.1f} cm",
+    ]
+    for seg in s.roll_segments:
+        lines.append(
+            f"roll {seg.setpoint_deg:+.1f} deg on [{seg.start:.2f}, {seg.end:.2f}) s: peak {seg.peak_deg:+.2f} deg"
+        )
+    lines.append(
+        f"roll tracking rms {s.roll_rms_error_deg:.2f} deg; filter vs truth rms "
+        + (f"{s.filter_roll_rms_error_deg:.2f} deg" if s.filter_roll_rms_error_deg is not None else "n/a")
+    )
+    lines.append(f"rotor speed {s.rotor_speed_min_rpm:.0f} - {s.rotor_speed_max_rpm:.0f} RPM")
+    lines.append(
+        f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
+    )
+    lines.append(f"summary: {out / 'summary.json'}")
+    print("\n".join(lines), flush=True)

@@ -1,0 +1,127 @@
+"""Start, watch and stop the node processes of one run (our stand-in for ros2 launch).
+
+Each node runs as its own process in its own session, so a Ctrl-C reaches only
+this script, which then stops the nodes in order and by process id.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from quad_msgs_bridge.runtime import localhost_default
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    name: str
+    module: str  # python -m target; the same code that lib/<package>/<name> runs
+    parameters: Mapping[str, object] = field(default_factory=dict)
+
+
+def ros_value(value: object) -> str:
+    """A parameter value in the YAML form that --ros-args -p takes."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(ros_value(v) for v in value) + "]"
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
+def node_command(spec: NodeSpec) -> list[str]:
+    cmd = [sys.executable, "-m", spec.module, "--ros-args", "-r", f"__node:={spec.name}"]
+    for key, value in spec.parameters.items():
+        cmd += ["-p", f"{key}:={ros_value(value)}"]
+    return cmd
+
+
+def graph_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
+    env = dict(os.environ if base is None else base)
+    localhost_default(env)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    return env
+
+
+@dataclass
+class Running:
+    spec: NodeSpec
+    process: subprocess.Popen[bytes]
+    log_path: Path
+    log: IO[bytes]
+
+    def tail(self, lines: int = 15) -> str:
+        if not self.log.closed:  # closed once the graph has stopped
+            self.log.flush()
+        text = self.log_path.read_text(errors="replace").splitlines()
+        return "\n".join(text[-lines:])
+
+
+class Graph:
+    """The processes of one run; a context manager that always stops them."""
+
+    def __init__(self, specs: Sequence[NodeSpec], *, log_dir: Path, env: Mapping[str, str] | None = None) -> None:
+        self.specs = list(specs)
+        self.log_dir = log_dir
+        self.env = graph_env(env)
+        self.running: list[Running] = []
+
+    def __enter__(self) -> Graph:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            for spec in self.specs:
+                path = self.log_dir / f"{spec.name}.log"
+                log = path.open("wb")
+                try:
+                    proc = subprocess.Popen(
+                        node_command(spec), stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True
+                    )
+                except BaseException:
+                    log.close()
+                    raise
+                self.running.append(Running(spec, proc, path, log))
+        except BaseException:
+            # __exit__ does not run when __enter__ raises: stop the nodes already started.
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def exited(self) -> list[Running]:
+        return [r for r in self.running if r.process.poll() is not None]
+
+    def get(self, name: str) -> Running:
+        return next(r for r in self.running if r.spec.name == name)
+
+    def stop(self, *, grace: float = 5.0) -> None:
+        """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; our own pids only."""
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            alive = [r for r in self.running if r.process.poll() is None]
+            if not alive:
+                break
+            for r in alive:
+                try:
+                    r.process.send_signal(sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            for r in alive:
+                try:
+                    r.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+        for r in self.running:
+            r.log.close()

@@ -1,0 +1,51 @@
+"""Entry point of ``quadsim``: parse, dispatch to a verb, map errors to exit codes."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from quad_msgs_bridge.errors import BridgeError
+from quad_msgs_bridge.runtime import DISCOVERY_VAR, localhost_default
+
+from . import fly, run
+from .errors import CliError
+
+Verb = Callable[[argparse.Namespace], int]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="quadsim", description="ROS 2 quadrotor controller test bench")
+    verbs = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
+    for name, module, text in (
+        ("fly", fly, "fly a scenario over the node graph and write summary.json"),
+        ("run", run, "run a package's executable, like ros2 run"),
+    ):
+        sub = verbs.add_parser(name, help=text, description=text)
+        module.add_arguments(sub)
+        sub.set_defaults(func=getattr(module, name))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    localhost_default()
+    if args.verb != "run":
+        domain = os.environ.get("ROS_DOMAIN_ID", "0")
+        print(f"quadsim: ROS_DOMAIN_ID={domain}, {DISCOVERY_VAR}={os.environ[DISCOVERY_VAR]}", file=sys.stderr)
+    func: Verb = args.func
+    try:
+        return func(args)
+    except CliError as exc:
+        print(f"quadsim {args.verb}: error: {exc}", file=sys.stderr)
+        return exc.code
+    except BridgeError as exc:
+        print(f"quadsim {args.verb}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,146 @@
+"""``quadsim fly`` as a user runs it: summary.json, a dead node named, Ctrl-C stopping everything."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosharness import wait_for
+
+pytestmark = pytest.mark.integration
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+
+
+def descendants(pid: int) -> list[int]:
+    """Every live process whose parent chain leads to pid (from /proc, no psutil needed)."""
+    parents: dict[int, int] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            fields = stat.rsplit(")", 1)[1].split()
+            if fields[0] != "Z":
+                parents[int(entry.name)] = int(fields[1])
+    found, frontier = [], [pid]
+    while frontier:
+        parent = frontier.pop()
+        kids = [p for p, pp in parents.items() if pp == parent]
+        found += kids
+        frontier += kids
+    return found
+
+
+def fly(*args: str, out: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [QUADSIM, "fly", "--out", str(out), "--quiet", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env=dict(os.environ),
+    )
+
+
+def test_fly_writes_a_summary(tmp_path: Path) -> None:
+    proc = fly("--duration", "2.5", out=tmp_path)
+    try:
+        out, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["steps"] == 2.5 * 500 + 1
+    assert summary["clock_strictly_increasing"] and summary["clock_skipped_steps"] == 0
+    assert summary["nan_values"] == 0
+    assert [round(s["setpoint_deg"]) for s in summary["roll_segments"]] == [10, -10]
+    assert summary["roll_segments"][0]["peak_deg"] > 8.0
+    assert summary["altitude_rise_time"] > 0.0
+    assert summary["real_time_factor"] > 0.0
+    assert "real time" in out
+    assert "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in err
+    assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == [
+        "filter_node.log",
+        "pid_node.log",
+        "setpoint_node.log",
+        "sim_node.log",
+    ]
+
+
+def test_fly_refuses_a_bad_vehicle_before_starting(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: broken\nmass: {value: -1.0, unit: kg}\n")
+    proc = fly("--params-file", str(bad), "--duration", "1", out=tmp_path / "run")
+    try:
+        _, err = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    assert proc.returncode == 2
+    assert f"{bad}: missing key" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "run" / "logs").exists()
+
+
+def node_pid(fly_pid: int, module: str) -> int | None:
+    for pid in descendants(fly_pid):
+        try:
+            if module in Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace"):
+                return pid
+        except OSError:
+            continue
+    return None
+
+
+def test_fly_names_the_node_that_died(tmp_path: Path) -> None:
+    proc = fly("--duration", "600", out=tmp_path)
+    try:
+        wait_for(lambda: node_pid(proc.pid, "quad_controller.pid_node") is not None, timeout=60, what="pid_node")
+        log = tmp_path / "logs" / "sim_node.log"
+        wait_for(lambda: log.exists() and "lockstep" in log.read_text(), timeout=60, what="the simulator to start")
+        time.sleep(1.0)
+        others = descendants(proc.pid)
+        victim = node_pid(proc.pid, "quad_controller.pid_node")
+        assert victim is not None
+        os.kill(victim, signal.SIGKILL)  # a process this test started (through fly)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 1, err
+    assert "pid_node exited with code -9" in err
+    assert "Traceback" not in err
+    assert all(not Path(f"/proc/{pid}").exists() or _zombie(pid) for pid in others)
+    assert (tmp_path / "summary.json").is_file()
+
+
+def test_ctrl_c_stops_every_process(tmp_path: Path) -> None:
+    proc = fly("--duration", "600", out=tmp_path)
+    try:
+        wait_for(lambda: len(descendants(proc.pid)) >= 4, timeout=60, what="the four node processes")
+        # Let it fly a little, then interrupt as a terminal would.
+        log = tmp_path / "logs" / "sim_node.log"
+        wait_for(lambda: log.exists() and "lockstep" in log.read_text(), timeout=60, what="the simulator to start")
+        time.sleep(2.0)
+        children = descendants(proc.pid)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert all(not Path(f"/proc/{pid}").exists() or _zombie(pid) for pid in children)
+    assert (tmp_path / "summary.json").is_file()
+
+
+def _zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True

@@ -1,0 +1,177 @@
+"""The simulator on its own, started the way ``ros2 run`` starts it, closed by this test's controller.
+
+Only the documented topics are used: odom in, command/motor_speed out.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.context import Context
+from rclpy.node import Node
+from rosharness import RosHarness, wait_for
+
+from quad_msgs_bridge import contract, conversions
+from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.vehicle import load_vehicle
+
+pytestmark = pytest.mark.integration
+
+VEHICLE = load_vehicle(default_vehicle())
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+
+
+class HoverController(Node):
+    """A PD altitude hold written from the contract alone, as a user's client would be."""
+
+    def __init__(self, context: Context, *, target: float = 1.0, bad: dict[int, str] | None = None) -> None:
+        super().__init__("test_hover_controller", context=context)
+        self.target = target
+        self.bad = bad or {}
+        self.z: list[tuple[int, float]] = []
+        self.answered = 0
+        self.pub = self.create_publisher(
+            contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, contract.MOTOR_COMMAND.qos
+        )
+        self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, self._on_odom, contract.ODOM.qos)
+
+    def _on_odom(self, msg: object) -> None:
+        odom = conversions.read_odometry(msg)  # type: ignore[arg-type]
+        step = odom.stamp_ns // 2_000_000
+        if not self.z or odom.stamp_ns > self.z[-1][0]:
+            self.z.append((odom.stamp_ns, float(odom.position[2])))
+        accel = 4.0 * (self.target - odom.position[2]) - 3.0 * odom.linear_velocity[2]
+        speed = VEHICLE.hover_speed * math.sqrt(max(0.1, 1.0 + accel / VEHICLE.gravity))
+        speeds = [speed] * 4
+        names = list(VEHICLE.rotor_names)
+        kind = self.bad.get(step)
+        if kind == "nan":
+            speeds[1] = float("nan")
+        elif kind == "three":
+            speeds = speeds[:3]
+        elif kind == "negative":
+            speeds[2] = -100.0
+        elif kind == "names":
+            names = names[::-1]
+        msg_out = conversions.speeds_msg(stamp_ns=odom.stamp_ns, names=names, speeds=[0.0] * len(speeds))
+        msg_out.velocity = speeds  # bypass the encoder's float() so NaN goes out as is
+        self.pub.publish(msg_out)
+        self.answered += 1
+
+
+def start_sim(log: Path, *params: str, env: dict[str, str] | None = None) -> subprocess.Popen[bytes]:
+    args = [QUADSIM, "run", "quad_sim", "sim_node", "--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return subprocess.Popen(
+        args, stdout=log.open("wb"), stderr=subprocess.STDOUT, start_new_session=True, env=env or dict(os.environ)
+    )
+
+
+def stop(proc: subprocess.Popen[bytes]) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.fixture
+def sim_log(tmp_path: Path) -> Path:
+    return tmp_path / "sim_node.log"
+
+
+@pytest.fixture
+def procs() -> Iterator[list[subprocess.Popen[bytes]]]:
+    started: list[subprocess.Popen[bytes]] = []
+    try:
+        yield started
+    finally:
+        for proc in started:
+            stop(proc)
+
+
+HOVER = [
+    "initial_position:=[0.0, 0.0, 1.0]",
+    f"initial_rotor_speed:={VEHICLE.hover_speed!r}",
+    "duration:=1.0",
+    "lockstep_timeout:=60.0",
+]
+
+
+def test_quadsim_run_sim_alone_closed_by_a_late_client(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    procs.append(sim := start_sim(sim_log, *HOVER))
+    # The client joins well after the simulator is up: the re-sent first step lets it connect.
+    time.sleep(1.0)
+    assert sim.poll() is None, sim_log.read_text()
+    ctl = ros.add(lambda ctx: HoverController(ctx))
+    wait_for(lambda: sim.poll() is not None, timeout=300, what="the simulator to reach 1 s")
+    assert sim.returncode == 0, sim_log.read_text()
+    z = np.array([v for _, v in ctl.z])  # type: ignore[attr-defined]
+    stamps = np.array([s for s, _ in ctl.z])  # type: ignore[attr-defined]
+    assert stamps[0] == 0 and stamps[-1] == 1_000_000_000
+    assert (np.diff(stamps) == 2_000_000).all()
+    assert np.abs(z - 1.0).max() < 0.01
+    assert "reached 1.000 s" in sim_log.read_text()
+
+
+def test_bad_commands_are_rejected_and_the_last_valid_one_held(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    bad = {10: "nan", 20: "three", 30: "negative", 40: "names"}
+    ctl = ros.add(lambda ctx: HoverController(ctx, bad=bad))
+    speeds: list[list[float]] = []
+
+    class Speeds(Node):
+        def __init__(self, context: Context) -> None:
+            super().__init__("test_speed_listener", context=context)
+            self.create_subscription(
+                contract.MOTOR_SPEEDS.msg_type,
+                contract.MOTOR_SPEEDS.name,
+                lambda m: speeds.append(list(m.velocity)),
+                contract.OBSERVER,
+            )
+            # The simulator's wait_for_subscribers counts odom readers: be one.
+            self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, lambda m: None, contract.ODOM.qos)
+
+    ros.add(Speeds)
+    procs.append(sim := start_sim(sim_log, *HOVER, "duration:=0.2", "wait_for_subscribers:=2"))
+    wait_for(lambda: sim.poll() is not None, timeout=300, what="the simulator to reach 0.2 s")
+    assert sim.returncode == 0, sim_log.read_text()
+    log = sim_log.read_text()
+    assert "command rejected" in log
+    for text in ("NaN or Inf", "expected 4 rotor speeds, got 3", "must be >= 0 rad/s", "rotor names must be"):
+        assert text in log, f"{text!r} not logged:\n{log}"
+    values = np.array(speeds)
+    assert np.isfinite(values).all()
+    # Held: the controller's valid commands stay within a hair of hover, so must every measured speed.
+    assert np.abs(values - VEHICLE.hover_speed).max() < 0.02 * VEHICLE.hover_speed
+    assert ctl.answered >= 100  # type: ignore[attr-defined]
+
+
+def test_silent_controller_gives_a_clear_error_not_a_hang(procs: list, sim_log: Path) -> None:
+    procs.append(sim := start_sim(sim_log, *HOVER[:2], "lockstep_timeout:=1.0"))
+    wait_for(lambda: sim.poll() is not None, timeout=60, what="the simulator to give up")
+    assert sim.returncode == 3
+    assert "lockstep: no command/motor_speed stamped 0.000 s within 1 s wall time" in sim_log.read_text()
+
+
+def test_malformed_params_file_names_the_bad_key(procs: list, sim_log: Path, tmp_path: Path) -> None:
+    text = default_vehicle().read_text().replace("arm_length:", "arm_lenght:")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    procs.append(sim := start_sim(sim_log, f"params_file:={bad}"))
+    wait_for(lambda: sim.poll() is not None, timeout=60, what="the simulator to refuse the file")
+    assert sim.returncode == 2
+    log = sim_log.read_text()
+    assert f"{bad}: unknown key 'arm_lenght'" in log
+    assert "Traceback" not in log
