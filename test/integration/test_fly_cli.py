@@ -144,3 +144,18 @@ def _zombie(pid: int) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
     except OSError:
         return True
+
+
+def test_fly_free_running_applies_commands_as_they_come(tmp_path: Path) -> None:
+    proc = fly("--realtime", "--duration", "2", out=tmp_path)
+    try:
+        _, err = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["lockstep"] is False
+    assert summary["steps"] == 2 * 500 + 1  # every step is still published, paced by the wall clock
+    assert summary["clock_skipped_steps"] == 0
+    assert summary["altitude_rise_time"] is not None  # the controller closed the loop on the way up
+    assert summary["nan_values"] == 0

@@ -89,7 +89,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     code = EXIT_OK
     try:
         node = factory()
-        executor = make_executor()
+        # QUADSIM_EXECUTOR=single lets a benchmark compare the two executors.
+        executor = make_executor(ExecutorKind(os.environ.get("QUADSIM_EXECUTOR", "events")))
         executor.add_node(node)
         run = getattr(node, "run", None)
         if callable(run):

@@ -89,6 +89,7 @@ class SimNode(Node):
         self.command = self.sim.frame.motor_speeds.copy()  # hold the initial speeds until told otherwise
         self.answered_ns = -1
         self.log = RateLimitedLog(self)
+        self.cost = {"wait": 0.0, "physics": 0.0, "publish": 0.0, "steps": 0.0}
         self.published = {t.name: 0 for t in (contract.CLOCK, contract.IMU_RAW, contract.ODOM, contract.MOTOR_SPEEDS)}
 
         self.clock_pub = self.create_publisher(
@@ -152,14 +153,17 @@ class SimNode(Node):
     # -- publishing ---------------------------------------------------------------
 
     def publish(self, frame: SensorFrame) -> None:
+        # Order matters for the step's latency: imu/data_raw feeds the longest
+        # path (filter, then PID), /clock feeds the setpoint source, odom goes
+        # straight to the PID; motor_speeds is read only by observers.
         t = frame.stamp_ns
-        self.clock_pub.publish(conversions.clock_msg(t))
         imu = frame.imu
         self.imu_pub.publish(
             conversions.imu_msg(
                 stamp_ns=t, angular_velocity=imu.angular_velocity, linear_acceleration=imu.linear_acceleration
             )
         )
+        self.clock_pub.publish(conversions.clock_msg(t))
         odom = frame.odometry
         self.odom_pub.publish(
             conversions.odometry_msg(
@@ -181,13 +185,30 @@ class SimNode(Node):
         self.publish(frame)
         self._wait_for_subscribers(executor, frame)
         wait = self._wait_for_answer if self.lockstep else self._pace()
+        clock = time.perf_counter
+        cost = self.cost
         while rclpy.ok():
             if self.duration_ns and frame.stamp_ns >= self.duration_ns:
                 self.get_logger().info(f"reached {frame.stamp_ns / 1e9:.3f} s of sim time, published {self.published}")
+                self._report_cost()
                 return
+            t0 = clock()
             wait(executor, frame)
+            t1 = clock()
             frame = self.sim.step(self.command)
+            t2 = clock()
             self.publish(frame)
+            t3 = clock()
+            cost["wait"] += t1 - t0
+            cost["physics"] += t2 - t1
+            cost["publish"] += t3 - t2
+            cost["steps"] += 1
+
+    def _report_cost(self) -> None:
+        """Where a step's wall time went: the next optimisation should be obvious from this line."""
+        n = max(self.cost["steps"], 1)
+        parts = ", ".join(f"{k} {self.cost[k] / n * 1e6:.0f} us" for k in ("physics", "publish", "wait"))
+        self.get_logger().info(f"per step: {parts} ({n:.0f} steps)")
 
     def _wait_for_subscribers(self, executor: Executor, frame: SensorFrame) -> None:
         """Hold t = 0 until the observers (a recorder, a monitor) are matched, so they miss nothing."""

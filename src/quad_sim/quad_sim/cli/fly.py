@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from datetime import datetime
@@ -100,10 +101,16 @@ def fly(args: argparse.Namespace) -> int:
     if not duration > 0:
         raise CliError(f"--duration must be > 0 s, got {duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
+    specs = graph_specs(scenario, scenario_path, args, duration)  # loads a --params-file: fail before mkdir
     out.mkdir(parents=True, exist_ok=True)
-    specs = graph_specs(scenario, scenario_path, args, duration)
 
     localhost_default()
+    _say(
+        f"quadsim: ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}",
+        args,
+        force=True,
+    )
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     monitor = Monitor()
     executor = make_executor(ExecutorKind.SINGLE_THREADED)

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable, Sequence
 
 from quad_msgs_bridge.errors import BridgeError
-from quad_msgs_bridge.runtime import DISCOVERY_VAR, localhost_default
+from quad_msgs_bridge.runtime import localhost_default
 
 from . import fly, run
 from .errors import CliError
@@ -33,9 +32,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     localhost_default()
-    if args.verb != "run":
-        domain = os.environ.get("ROS_DOMAIN_ID", "0")
-        print(f"quadsim: ROS_DOMAIN_ID={domain}, {DISCOVERY_VAR}={os.environ[DISCOVERY_VAR]}", file=sys.stderr)
     func: Verb = args.func
     try:
         return func(args)

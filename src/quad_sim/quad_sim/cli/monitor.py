@@ -23,13 +23,17 @@ class Series:
 
     stamps: list[int] = field(default_factory=list)
     rows: list[list[float]] = field(default_factory=list)
-    duplicates: int = 0
+    duplicates: int = 0  # the same stamp again: a lockstep re-send
+    regressions: int = 0  # a stamp older than the newest: time went backwards
     received: int = 0
 
     def add(self, stamp_ns: int, row: list[float]) -> None:
         self.received += 1
         if self.stamps and stamp_ns <= self.stamps[-1]:
-            self.duplicates += 1
+            if stamp_ns == self.stamps[-1]:
+                self.duplicates += 1
+            else:
+                self.regressions += 1
             return
         self.stamps.append(stamp_ns)
         self.rows.append(row)

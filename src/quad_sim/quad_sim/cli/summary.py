@@ -126,7 +126,7 @@ def summarize(rec: Record, *, wall_time: float, sensor_period: float) -> Summary
         filter_roll_rms_error_deg=est_rms,
         rotor_speed_min_rpm=float(np.min(speeds) * RPM_PER_RAD_S) if speeds.size else float("nan"),
         rotor_speed_max_rpm=float(np.max(speeds) * RPM_PER_RAD_S) if speeds.size else float("nan"),
-        clock_strictly_increasing=bool(np.all(gaps > 0)) if len(gaps) else True,
+        clock_strictly_increasing=rec.clock.regressions == 0 and bool(np.all(gaps > 0)),
         clock_skipped_steps=int(np.sum(np.maximum(gaps // period_ns - 1, 0))) if period_ns and len(gaps) else 0,
         nan_values=nan_values,
     )

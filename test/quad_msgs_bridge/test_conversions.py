@@ -1,0 +1,220 @@
+"""Write-then-read round trips of every contract message, and the decoders' refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from sensor_msgs.msg import JointState
+
+from quad_msgs_bridge import conversions as cv
+from quad_msgs_bridge.errors import MessageError
+
+NAMES = ("rotor_0", "rotor_1", "rotor_2", "rotor_3")
+QUAT = np.array([0.1, -0.2, 0.3, math.sqrt(1 - 0.14)])  # unit, xyzw
+
+
+# --- stamps --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("ns", "sec", "nanosec"),
+    [
+        (0, 0, 0),
+        (1, 0, 1),
+        (999_999_999, 0, 999_999_999),
+        (1_000_000_000, 1, 0),
+        (12_002_000_000, 12, 2_000_000),
+        (1_700_000_000_123_456_789, 1_700_000_000, 123_456_789),  # wall-clock-sized
+        ((2**31 - 1) * cv.NS + 999_999_999, 2**31 - 1, 999_999_999),  # the largest int32 sec
+    ],
+)
+def test_stamp_round_trip(ns: int, sec: int, nanosec: int) -> None:
+    stamp = cv.ns_to_stamp(ns)
+    assert isinstance(stamp, Time)
+    assert (stamp.sec, stamp.nanosec) == (sec, nanosec)
+    back = cv.stamp_to_ns(stamp)
+    assert back == ns and isinstance(back, int)
+
+
+def test_stamp_to_ns_is_exact_where_float_seconds_are_not() -> None:
+    ns = 2**60 + 7  # > 2**53: a float of seconds would lose the last nanoseconds
+    assert cv.stamp_to_ns(cv.ns_to_stamp(ns)) == ns
+
+
+def test_clock_msg() -> None:
+    msg = cv.clock_msg(3_500_000_000)
+    assert (msg.clock.sec, msg.clock.nanosec) == (3, 500_000_000)
+
+
+# --- imu -----------------------------------------------------------------------------------------
+
+
+def test_imu_without_orientation_round_trip() -> None:
+    msg = cv.imu_msg(stamp_ns=2_000_000, angular_velocity=[0.1, -0.2, 0.3], linear_acceleration=(0.0, 0.5, 9.81))
+    assert msg.header.frame_id == "imu_link"
+    assert msg.orientation_covariance[0] == -1.0  # REP-145: no orientation
+    reading = cv.read_imu(msg)
+    assert reading.stamp_ns == 2_000_000
+    assert reading.orientation is None
+    assert reading.angular_velocity.tolist() == [0.1, -0.2, 0.3]
+    assert reading.linear_acceleration.tolist() == [0.0, 0.5, 9.81]
+
+
+def test_imu_with_orientation_round_trip() -> None:
+    msg = cv.imu_msg(
+        stamp_ns=4_000_000,
+        angular_velocity=np.array([1.0, 2.0, 3.0]),
+        linear_acceleration=np.zeros(3),
+        orientation=QUAT,
+        frame_id="base_link",
+    )
+    assert msg.header.frame_id == "base_link"
+    assert msg.orientation_covariance[0] != -1.0
+    reading = cv.read_imu(msg)
+    assert reading.orientation is not None
+    assert np.array_equal(reading.orientation, QUAT)
+    assert reading.stamp_ns == 4_000_000
+
+
+@pytest.mark.parametrize("field", ["angular_velocity", "linear_acceleration", "orientation"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_read_imu_rejects_non_finite(field: str, bad: float) -> None:
+    msg = cv.imu_msg(stamp_ns=0, angular_velocity=[0, 0, 0], linear_acceleration=[0, 0, 9.81], orientation=[0, 0, 0, 1])
+    getattr(msg, field).x = bad
+    with pytest.raises(MessageError, match=r"^Imu message holds NaN or Inf$"):
+        cv.read_imu(msg)
+
+
+def test_read_imu_ignores_the_orientation_it_does_not_carry() -> None:
+    msg = cv.imu_msg(stamp_ns=0, angular_velocity=[0, 0, 0], linear_acceleration=[0, 0, 9.81])
+    msg.orientation.x = math.nan  # unused when covariance[0] = -1
+    assert cv.read_imu(msg).orientation is None
+
+
+# --- odometry ------------------------------------------------------------------------------------
+
+
+def test_odometry_round_trip() -> None:
+    msg = cv.odometry_msg(
+        stamp_ns=1_234_000_000,
+        position=[0.0, 0.0, 1.0],
+        orientation=QUAT,
+        linear_velocity=[0.1, 0.2, 0.3],
+        angular_velocity=[-1.0, 0.0, 1.0],
+    )
+    assert msg.header.frame_id == "odom"  # pose in the world frame
+    assert msg.child_frame_id == "base_link"  # twist in the body frame
+    r = cv.read_odometry(msg)
+    assert r.stamp_ns == 1_234_000_000
+    assert r.position.tolist() == [0.0, 0.0, 1.0]
+    assert np.array_equal(r.orientation, QUAT)
+    assert r.linear_velocity.tolist() == [0.1, 0.2, 0.3]
+    assert r.angular_velocity.tolist() == [-1.0, 0.0, 1.0]
+
+
+def test_read_odometry_rejects_nan() -> None:
+    msg = cv.odometry_msg(
+        stamp_ns=0, position=[0, 0, 1], orientation=[0, 0, 0, 1], linear_velocity=[0, 0, 0], angular_velocity=[0, 0, 0]
+    )
+    msg.twist.twist.angular.z = math.nan
+    with pytest.raises(MessageError, match=r"^Odometry message holds NaN or Inf$"):
+        cv.read_odometry(msg)
+
+
+# --- rotor speeds --------------------------------------------------------------------------------
+
+
+def test_speeds_round_trip() -> None:
+    speeds = np.array([411.64, 400.0, 420.5, 0.0])
+    msg = cv.speeds_msg(stamp_ns=6_000_000, names=NAMES, speeds=speeds)
+    assert list(msg.name) == list(NAMES)
+    assert msg.header.frame_id == "base_link"
+    stamp, back = cv.read_speeds(msg, NAMES)
+    assert stamp == 6_000_000
+    assert np.array_equal(back, speeds)
+
+
+def test_empty_name_list_is_accepted_in_contract_order() -> None:
+    msg = JointState()
+    msg.velocity = [1.0, 2.0, 3.0, 4.0]
+    stamp, speeds = cv.read_speeds(msg, NAMES)
+    assert stamp == 0
+    assert speeds.tolist() == [1.0, 2.0, 3.0, 4.0]
+    assert cv.read_speeds(cv.speeds_msg(stamp_ns=0, names=[], speeds=[1, 2, 3, 4]), NAMES)[1].tolist() == [1, 2, 3, 4]
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_read_speeds_rejects_non_finite(bad: float) -> None:
+    msg = cv.speeds_msg(stamp_ns=0, names=NAMES, speeds=[400.0, bad, 400.0, 400.0])
+    with pytest.raises(MessageError, match=r"^rotor speeds hold NaN or Inf$"):
+        cv.read_speeds(msg, NAMES)
+
+
+@pytest.mark.parametrize("count", [0, 3, 5])
+def test_read_speeds_rejects_wrong_count(count: int) -> None:
+    msg = cv.speeds_msg(stamp_ns=0, names=[], speeds=[400.0] * count)
+    with pytest.raises(MessageError, match=rf"^expected 4 rotor speeds, got {count}$"):
+        cv.read_speeds(msg, NAMES)
+
+
+def test_read_speeds_rejects_wrong_name_order() -> None:
+    swapped = ["rotor_1", "rotor_0", "rotor_2", "rotor_3"]
+    msg = cv.speeds_msg(stamp_ns=0, names=swapped, speeds=[400.0] * 4)
+    with pytest.raises(
+        MessageError,
+        match=r"^rotor names must be \['rotor_0', 'rotor_1', 'rotor_2', 'rotor_3'\] in that order, "
+        r"got \['rotor_1', 'rotor_0', 'rotor_2', 'rotor_3'\]$",
+    ):
+        cv.read_speeds(msg, NAMES)
+
+
+def test_read_speeds_rejects_a_partial_name_list() -> None:
+    msg = cv.speeds_msg(stamp_ns=0, names=NAMES[:2], speeds=[400.0] * 4)
+    with pytest.raises(MessageError, match=r"rotor names must be"):
+        cv.read_speeds(msg, NAMES)
+
+
+def test_read_speeds_rejects_negative_speeds() -> None:
+    msg = cv.speeds_msg(stamp_ns=0, names=NAMES, speeds=[400.0, -1.25, 400.0, 400.0])
+    with pytest.raises(
+        MessageError, match=r"^rotor speeds must be >= 0 rad/s, got \[400\.0, -1\.25, 400\.0, 400\.0\]$"
+    ):
+        cv.read_speeds(msg, NAMES)
+
+
+# --- setpoint ------------------------------------------------------------------------------------
+
+
+def test_setpoint_round_trip() -> None:
+    roll = math.radians(10.0)
+    q = [math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)]
+    msg = cv.setpoint_msg(stamp_ns=5_000_000_000, altitude=1.5, orientation=q)
+    assert msg.header.frame_id == "odom"
+    r = cv.read_setpoint(msg)
+    assert r.stamp_ns == 5_000_000_000
+    assert r.altitude == 1.5
+    assert np.allclose(r.orientation, q, atol=1e-15)
+
+
+def test_read_setpoint_normalises_a_nearly_unit_quaternion() -> None:
+    msg = cv.setpoint_msg(stamp_ns=0, altitude=1.0, orientation=[0.0, 0.0, 0.0, 1.0005])
+    assert np.linalg.norm(cv.read_setpoint(msg).orientation) == pytest.approx(1.0, abs=1e-15)
+
+
+@pytest.mark.parametrize(("q", "norm"), [([0, 0, 0, 0], "0.0000"), ([0, 0, 0, 2], "2.0000"), ([1, 1, 0, 0], "1.4142")])
+def test_read_setpoint_rejects_non_unit_quaternions(q: list[float], norm: str) -> None:
+    msg = cv.setpoint_msg(stamp_ns=0, altitude=1.0, orientation=q)
+    with pytest.raises(MessageError, match=rf"^setpoint orientation must be a unit quaternion, norm is {norm}$"):
+        cv.read_setpoint(msg)
+
+
+def test_read_setpoint_rejects_nan() -> None:
+    msg = cv.setpoint_msg(stamp_ns=0, altitude=math.nan, orientation=[0, 0, 0, 1])
+    with pytest.raises(MessageError, match=r"^setpoint holds NaN or Inf$"):
+        cv.read_setpoint(msg)
+    msg = cv.setpoint_msg(stamp_ns=0, altitude=1.0, orientation=[math.nan, 0, 0, 1])
+    with pytest.raises(MessageError, match=r"NaN or Inf"):
+        cv.read_setpoint(msg)
