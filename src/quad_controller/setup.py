@@ -1,6 +1,5 @@
 """ament_python package quad_controller: built by colcon in ros_ws/, installed editable in .venv/."""
 
-
 from setuptools import find_packages, setup
 
 PACKAGE = "quad_controller"
