@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import pytest
-from rosharness import RosHarness
+from rosharness import RosHarness, fresh_domain
 
 
 @pytest.fixture
@@ -19,3 +19,8 @@ def ros() -> Iterator[RosHarness]:
         yield harness
     finally:
         harness.close()
+
+
+@pytest.fixture(autouse=True)
+def own_domain() -> int:
+    return fresh_domain()

@@ -58,7 +58,7 @@ def test_fly_writes_a_summary(tmp_path: Path) -> None:
         proc.kill()
     assert proc.returncode == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["steps"] == 2.5 * 500 + 1
+    assert summary["steps"] == 2.5 * 500 + 1, summary["messages"]
     assert summary["clock_strictly_increasing"] and summary["clock_skipped_steps"] == 0
     assert summary["nan_values"] == 0
     assert [round(s["setpoint_deg"]) for s in summary["roll_segments"]] == [10, -10]

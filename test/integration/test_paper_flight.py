@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from rosharness import RosHarness, wait_for
+from rosharness import RosHarness, fresh_domain, wait_for
 
 from quad_controller.scenario import load_scenario
 from quad_msgs_bridge.paths import default_vehicle, resolve
@@ -68,7 +69,8 @@ def fly(ros: RosHarness, log_dir: Path) -> Monitor:
 
 
 @pytest.fixture(scope="module")
-def flight(tmp_path_factory: pytest.TempPathFactory) -> Monitor:
+def flight(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Monitor]:
+    fresh_domain()
     ros = RosHarness()
     try:
         yield fly(ros, tmp_path_factory.mktemp("paper") / "logs")

@@ -6,6 +6,8 @@ starts is stopped by pid when the test ends, pass or fail (Graph.__exit__).
 
 from __future__ import annotations
 
+import itertools
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -55,3 +57,20 @@ def wait_for(predicate: Callable[[], bool], *, timeout: float, what: str, poll: 
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
         time.sleep(poll)
+
+
+_domains = itertools.count()
+
+
+def fresh_domain() -> int:
+    """Move this process (and what it starts from now on) to a DDS domain no earlier test used.
+
+    A process killed with SIGKILL stays in the discovery data of its domain until
+    its lease runs out (seconds), and its readers still count as subscribers;
+    a new domain per test keeps such ghosts from the tests that follow. The base
+    derives from the pid so that parallel runs of the suite do not meet.
+    """
+    base = 1 + (os.getpid() * 37) % 100
+    domain = 1 + (base + next(_domains)) % 100  # 1..100: within the default port mapping
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    return domain

@@ -185,15 +185,11 @@ def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, 
 def _drain(executor: Executor, monitor: Monitor, quiet_for: float = 0.5) -> None:
     """Take the messages still in flight after the simulator has ended."""
 
-    def count() -> int:
-        r = monitor.record
-        return sum(x.received for x in (r.clock, r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint))
-
-    seen, last = count(), time.monotonic()
+    seen, last = monitor.received, time.monotonic()
     while time.monotonic() - last < quiet_for:
         executor.spin_once(timeout_sec=0.05)
-        if count() != seen:
-            seen, last = count(), time.monotonic()
+        if monitor.received != seen:
+            seen, last = monitor.received, time.monotonic()
 
 
 def _progress(monitor: Monitor, duration: float, args: argparse.Namespace, end: str = "") -> None:

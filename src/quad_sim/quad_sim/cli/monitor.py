@@ -8,11 +8,14 @@ first of each stamp and counts the rest.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from quad_msgs_bridge import contract, conversions
 
@@ -59,50 +62,90 @@ class Record:
 
 
 class Monitor(Node):
+    """Keeps the serialized messages while the run goes and decodes them when asked.
+
+    Subscribing raw keeps deserialisation out of the run: the observer shares
+    two cores with the lockstep chain and should slow it as little as it can.
+    /clock, small and needed for the progress line, is decoded at once.
+    """
+
     def __init__(self, name: str = "quadsim_monitor", *, context: Context | None = None) -> None:
         super().__init__(name, context=context)
-        self.record = Record()
+        self._record = Record()
         # Wall clock of the first and the latest /clock message: the run's pace.
         self.first_wall: float | None = None
         self.last_wall: float | None = None
-        sub = self.create_subscription
-        sub(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.OBSERVER)
-        sub(contract.ODOM.msg_type, contract.ODOM.name, self._on_odom, contract.OBSERVER)
-        sub(contract.IMU.msg_type, contract.IMU.name, self._on_estimate, contract.OBSERVER)
-        sub(contract.MOTOR_SPEEDS.msg_type, contract.MOTOR_SPEEDS.name, self._on_speeds, contract.OBSERVER)
-        sub(contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, self._on_command, contract.OBSERVER)
-        sub(contract.SETPOINT.msg_type, contract.SETPOINT.name, self._on_setpoint, contract.OBSERVER)
+        self._pending: list[tuple[Callable[[Any], None], Any, bytes]] = []
+        self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.OBSERVER)
+        for topic, handler in (
+            (contract.ODOM, self._on_odom),
+            (contract.IMU, self._on_estimate),
+            (contract.MOTOR_SPEEDS, self._on_speeds),
+            (contract.MOTOR_COMMAND, self._on_command),
+            (contract.SETPOINT, self._on_setpoint),
+        ):
+            self.create_subscription(
+                topic.msg_type, topic.name, self._keep(handler, topic.msg_type), contract.OBSERVER, raw=True
+            )
+
+    def _keep(self, handler: Callable[[Any], None], msg_type: Any) -> Callable[[bytes], None]:
+        pending = self._pending
+
+        def keep(data: bytes) -> None:
+            pending.append((handler, msg_type, data))
+
+        return keep
+
+    @property
+    def record(self) -> Record:
+        """Everything received so far, decoded."""
+        # Take a prefix, not the whole list: an executor thread may append meanwhile.
+        n = len(self._pending)
+        batch = self._pending[:n]
+        del self._pending[:n]
+        for handler, msg_type, data in batch:
+            handler(deserialize_message(data, msg_type))
+        return self._record
+
+    @property
+    def received(self) -> int:
+        """Messages received so far, re-sends included (cheap: decodes nothing)."""
+        r = self._record
+        return len(self._pending) + sum(
+            x.received for x in (r.clock, r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint)
+        )
 
     @property
     def sim_time(self) -> float:
-        return self.record.clock.stamps[-1] * 1e-9 if self.record.clock.stamps else 0.0
+        stamps = self._record.clock.stamps
+        return stamps[-1] * 1e-9 if stamps else 0.0
 
     def _on_clock(self, msg: object) -> None:
         ns = conversions.stamp_to_ns(msg.clock)  # type: ignore[attr-defined]
         self.last_wall = time.monotonic()
         if self.first_wall is None:
             self.first_wall = self.last_wall
-        self.record.clock_raw.append(ns)
-        self.record.clock.add(ns, [])
+        self._record.clock_raw.append(ns)
+        self._record.clock.add(ns, [])
 
     def _on_odom(self, msg: object) -> None:
         # Raw fields, not read_odometry: a monitor must keep even a NaN it is shown.
         p, q = msg.pose.pose.position, msg.pose.pose.orientation  # type: ignore[attr-defined]
         v, w = msg.twist.twist.linear, msg.twist.twist.angular  # type: ignore[attr-defined]
         row = [p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z]
-        self.record.odom.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
+        self._record.odom.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
 
     def _on_estimate(self, msg: object) -> None:
         q = msg.orientation  # type: ignore[attr-defined]
-        self.record.estimate.add(conversions.stamp_to_ns(msg.header.stamp), [q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
+        self._record.estimate.add(conversions.stamp_to_ns(msg.header.stamp), [q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
 
     def _on_speeds(self, msg: object) -> None:
-        self.record.motor_speeds.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+        self._record.motor_speeds.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
 
     def _on_command(self, msg: object) -> None:
-        self.record.command.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+        self._record.command.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
 
     def _on_setpoint(self, msg: object) -> None:
         q = msg.pose.orientation  # type: ignore[attr-defined]
         row = [msg.pose.position.z, q.x, q.y, q.z, q.w]  # type: ignore[attr-defined]
-        self.record.setpoint.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
+        self._record.setpoint.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]

@@ -50,6 +50,7 @@ class Summary:
     clock_strictly_increasing: bool
     clock_skipped_steps: int
     nan_values: int
+    messages: dict[str, dict[str, int]]  # per topic: received, unique stamps, re-sends, regressions, first/last stamp
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -129,4 +130,22 @@ def summarize(rec: Record, *, wall_time: float, sensor_period: float) -> Summary
         clock_strictly_increasing=rec.clock.regressions == 0 and bool(np.all(gaps > 0)),
         clock_skipped_steps=int(np.sum(np.maximum(gaps // period_ns - 1, 0))) if period_ns and len(gaps) else 0,
         nan_values=nan_values,
+        messages={
+            name: {
+                "received": series.received,
+                "unique": len(series.stamps),
+                "duplicates": series.duplicates,
+                "regressions": series.regressions,
+                "first_ns": series.stamps[0] if series.stamps else -1,
+                "last_ns": series.stamps[-1] if series.stamps else -1,
+            }
+            for name, series in (
+                ("clock", rec.clock),
+                ("odom", rec.odom),
+                ("imu/data", rec.estimate),
+                ("motor_speeds", rec.motor_speeds),
+                ("command/motor_speed", rec.command),
+                ("setpoint", rec.setpoint),
+            )
+        },
     )
