@@ -13,11 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import quantity
+from quad_msgs_bridge.units import quantity, read_yaml
 
 _DEG = math.pi / 180.0
 
@@ -70,15 +68,7 @@ def default_gains_path() -> Path:
 
 def load_gains(path: str | Path) -> ControllerGains:
     """Read, convert and validate a gains file; raise ConfigError naming file and key."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read gains file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+    data = read_yaml(path, "gains")
     return gains_from_mapping(data, source=str(path))
 
 

@@ -28,11 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import quantity
+from quad_msgs_bridge.units import quantity, read_yaml
 from quad_msgs_bridge.vehicle import VehicleParams
 
 from .controller import Setpoint
@@ -98,15 +96,7 @@ def scenario_path(name_or_path: str) -> Path:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read, convert and validate a scenario file; raise ConfigError naming file and key."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read scenario file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+    data = read_yaml(path, "scenario")
     return scenario_from_mapping(data, source=str(path))
 
 

@@ -1,4 +1,4 @@
-"""Unit-annotated quantities: ``{value: 7.6e-8, unit: N/RPM^2}`` -> SI float, once.
+"""Parameter files: unit-annotated quantities: ``{value: 7.6e-8, unit: N/RPM^2}`` -> SI float, once.
 
 Parameter files carry units so that a reader can check them against the paper;
 only this module knows the conversion factors.
@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 from .errors import ConfigError
 
@@ -55,3 +58,21 @@ def _number(value: Any, *, where: str) -> float:
     if not math.isfinite(value):
         raise ConfigError(f"{where}: expected a finite number, got {value!r}")
     return float(value)
+
+
+def read_yaml(path: str | Path, kind: str) -> Any:
+    """Parse a parameter file; every failure becomes one ConfigError line naming the file.
+
+    ``kind`` ("vehicle", "gains", "scenario") only words the message.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {kind} file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: invalid YAML ({exc})") from None

@@ -15,10 +15,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .errors import ConfigError
-from .units import quantity
+from .units import quantity, read_yaml
 
 
 class Spin(enum.Enum):
@@ -120,17 +119,7 @@ _TOP_KEYS = {
 
 def load_vehicle(path: str | Path) -> VehicleParams:
     """Read, convert and validate a vehicle file; raise ConfigError naming file and key."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read vehicle file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+    data = read_yaml(path, "vehicle")
     return vehicle_from_mapping(data, source=str(path))
 
 

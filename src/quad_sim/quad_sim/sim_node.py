@@ -8,6 +8,7 @@ lockstep protocol of DESIGN.md sec. 5.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rclpy
@@ -88,6 +89,7 @@ class SimNode(Node):
         self.names = self.vehicle.rotor_names
         self.command = self.sim.frame.motor_speeds.copy()  # hold the initial speeds until told otherwise
         self.answered_ns = -1
+        self._deadline: float | None = None  # wall time of the next free-running step
         self.log = RateLimitedLog(self)
         self.cost = {"wait": 0.0, "physics": 0.0, "publish": 0.0, "steps": 0.0}
         self.published = {t.name: 0 for t in (contract.CLOCK, contract.IMU_RAW, contract.ODOM, contract.MOTOR_SPEEDS)}
@@ -184,7 +186,7 @@ class SimNode(Node):
         frame = self.sim.frame
         self.publish(frame)
         self._wait_for_subscribers(executor, frame)
-        wait = self._wait_for_answer if self.lockstep else self._pace()
+        wait = self._wait_for_answer if self.lockstep else self._wait_paced
         clock = time.perf_counter
         cost = self.cost
         while rclpy.ok():
@@ -212,54 +214,65 @@ class SimNode(Node):
 
     def _wait_for_subscribers(self, executor: Executor, frame: SensorFrame) -> None:
         """Hold t = 0 until the observers (a recorder, a monitor) are matched, so they miss nothing."""
-        start = last_sent = time.monotonic()
-        while self.odom_pub.get_subscription_count() < self.wait_for_subscribers and rclpy.ok():
-            executor.spin_once(timeout_sec=0.02)
-            now = time.monotonic()
-            if now - start > self.timeout:
-                raise RunFailed(
-                    f"only {self.odom_pub.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
-                    f"of {contract.ODOM.name} appeared within {self.timeout:g} s",
-                    EXIT_LOCKSTEP_TIMEOUT,
-                )
-            if now - last_sent >= self.resend_period:
-                self.publish(frame)
-                last_sent = now
+        self._hold(
+            executor,
+            frame,
+            done=lambda: self.odom_pub.get_subscription_count() >= self.wait_for_subscribers,
+            timeout_message=lambda: (
+                f"only {self.odom_pub.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
+                f"of {contract.ODOM.name} appeared within {self.timeout:g} s"
+            ),
+            poll=0.02,
+        )
 
     def _wait_for_answer(self, executor: Executor, frame: SensorFrame) -> None:
+        self._hold(
+            executor,
+            frame,
+            done=lambda: self.answered_ns == frame.stamp_ns,
+            timeout_message=lambda: (
+                f"lockstep: no {contract.MOTOR_COMMAND.name} stamped {frame.stamp_ns / 1e9:.3f} s "
+                f"within {self.timeout:g} s wall time; is a controller running on this ROS_DOMAIN_ID?"
+            ),
+            poll=self.resend_period,
+        )
+
+    def _hold(
+        self,
+        executor: Executor,
+        frame: SensorFrame,
+        *,
+        done: Callable[[], bool],
+        timeout_message: Callable[[], str],
+        poll: float,
+    ) -> None:
+        """Spin until ``done()``, re-sending ``frame`` every resend_period; give up after lockstep_timeout."""
         start = last_sent = time.monotonic()
-        while self.answered_ns != frame.stamp_ns:
-            executor.spin_once(timeout_sec=self.resend_period)
+        while not done():
+            executor.spin_once(timeout_sec=poll)
             if not rclpy.ok():
                 return
             now = time.monotonic()
             if now - start > self.timeout:
-                raise RunFailed(
-                    f"lockstep: no {contract.MOTOR_COMMAND.name} stamped {frame.stamp_ns / 1e9:.3f} s "
-                    f"within {self.timeout:g} s wall time; is a controller running on this ROS_DOMAIN_ID?",
-                    EXIT_LOCKSTEP_TIMEOUT,
-                )
+                raise RunFailed(timeout_message(), EXIT_LOCKSTEP_TIMEOUT)
             if now - last_sent >= self.resend_period:
-                # A controller that joined late (or whose discovery was not done)
-                # missed this step: send it again with the same stamp.
+                # Whoever joined late (or whose discovery was not done) missed
+                # this step: send it again with the same stamp.
                 self.publish(frame)
                 last_sent = now
 
-    def _pace(self):  # type: ignore[no-untyped-def]
-        period = self.sensor_period / self.real_time_factor
-        deadline = [time.monotonic()]
-
-        def wait(executor: Executor, frame: SensorFrame) -> None:
-            deadline[0] += period
-            while rclpy.ok():
-                remaining = deadline[0] - time.monotonic()
-                if remaining <= 0.0:
-                    break
-                executor.spin_once(timeout_sec=remaining)
-            # Drain whatever arrived so the newest command is applied.
-            executor.spin_once(timeout_sec=0.0)
-
-        return wait
+    def _wait_paced(self, executor: Executor, frame: SensorFrame) -> None:
+        """Free-running: hold each step until its wall deadline, taking commands as they come."""
+        if self._deadline is None:
+            self._deadline = time.monotonic()
+        self._deadline += self.sensor_period / self.real_time_factor
+        while rclpy.ok():
+            remaining = self._deadline - time.monotonic()
+            if remaining <= 0.0:
+                break
+            executor.spin_once(timeout_sec=remaining)
+        # Drain whatever arrived meanwhile, so the newest command is applied.
+        executor.spin_once(timeout_sec=0.0)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -28,11 +28,13 @@ SLEEPER = textwrap.dedent(
     if "term" in ignore.split("+"):
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
     exit_code = int(params.get("exit_code", "-1"))
-    print("ready", params.get("__node"), flush=True)
     if exit_code >= 0:
+        print("ready", params.get("__node"), flush=True)
         print("leaving early", flush=True)
         sys.exit(exit_code)
     try:
+        # "ready" inside the try: a SIGINT right after it must reach the handler.
+        print("ready", params.get("__node"), flush=True)
         while True:
             time.sleep(0.02)
     except KeyboardInterrupt:

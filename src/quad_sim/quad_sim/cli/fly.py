@@ -43,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="free-run at FACTOR x real time instead of lockstep (default factor 1)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument("--gyro-noise", type=float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)")
+    parser.add_argument("--accel-noise", type=float, default=0.0, metavar="STD", help="white accel noise, m/s^2 (0)")
     parser.add_argument(
         "--attitude-source",
         choices=("filter", "ground_truth"),
@@ -68,6 +70,8 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "duration": float(duration),
         "gui": bool(args.gui),
         "seed": int(args.seed),
+        "gyro_noise_std": float(args.gyro_noise),
+        "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
         # The PID node and our monitor read odom; wait for both so the run is whole.
         "wait_for_subscribers": 2,
