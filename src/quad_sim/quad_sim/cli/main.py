@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Callable, Sequence
 
@@ -13,6 +14,9 @@ from . import fly, run
 from .errors import CliError
 
 Verb = Callable[[argparse.Namespace], int]
+
+# Verb groups, in the order `quadsim --help` lists them.
+GROUPS = ("bag", "topic", "node", "param", "plot", "render")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,6 +29,16 @@ def build_parser() -> argparse.ArgumentParser:
         sub = verbs.add_parser(name, help=text, description=text)
         module.add_arguments(sub)
         sub.set_defaults(func=getattr(module, name))
+    for group in GROUPS:
+        # Each group module adds its verb (and sub-verbs) with register(verbs),
+        # setting func on every leaf parser.
+        try:
+            module = importlib.import_module(f"{__package__}.{group}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__package__}.{group}":
+                raise
+            continue
+        module.register(verbs)
     return parser
 
 
@@ -41,6 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BridgeError as exc:
         print(f"quadsim {args.verb}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
 
 
 if __name__ == "__main__":
