@@ -25,7 +25,7 @@ $(VENV_STAMP): requirements.txt $(addsuffix /setup.py,$(PKGS))
 
 # --symlink-install: the built packages point at src/, so editing Python needs
 # no rebuild; new files in config/ or changed package metadata do.
-$(WS_STAMP): $(VENV_STAMP) $(wildcard $(addsuffix /package.xml,$(PKGS)) $(addsuffix /setup.cfg,$(PKGS)) config/*/*.yaml)
+$(WS_STAMP): $(VENV_STAMP) $(wildcard $(addsuffix /package.xml,$(PKGS)) $(addsuffix /setup.cfg,$(PKGS)) config/*/*.*)
 	cd ros_ws && ../$(BIN)/colcon --log-base log build --merge-install --symlink-install \
 		--event-handlers console_direct- summary+ > /dev/null
 	touch $@

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ast
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -73,6 +75,63 @@ def test_fly_writes_a_summary(tmp_path: Path) -> None:
         "setpoint_node.log",
         "sim_node.log",
     ]
+    # Recorded and plotted by default.
+    for name in ("fig7_motors.png", "fig8_states.png", "filter_vs_truth.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()
+
+
+def published_counts(sim_log: Path) -> dict[str, int]:
+    """The simulator's own account of what it published (its last log line of the run)."""
+    match = re.search(r"published (\{.*\})", sim_log.read_text())
+    assert match, sim_log.read_text()
+    counts = ast.literal_eval(match.group(1))  # a dict literal the simulator wrote; never eval
+    return {("/" + k.lstrip("/")): int(v) for k, v in counts.items()}
+
+
+def test_fly_records_every_message_published(tmp_path: Path) -> None:
+    proc = fly("--duration", "2", "--no-plot", out=tmp_path)
+    try:
+        _, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    # Read back with the independent mcap library, not our code path.
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    counts: dict[str, int] = {}
+    stamps: dict[str, set[int]] = {}
+    first_odom = None
+    with next((tmp_path / "bag").glob("*.mcap")).open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            stamp = msg.clock if channel.topic == "/clock" else msg.header.stamp
+            stamps.setdefault(channel.topic, set()).add(stamp.sec * 10**9 + stamp.nanosec)
+            if channel.topic == "/odom" and first_odom is None:
+                first_odom = msg
+    published = published_counts(tmp_path / "logs" / "sim_node.log")
+    assert published["/odom"] >= 1001
+    for topic, n in published.items():
+        assert counts[topic] == n, (topic, counts, published)  # lockstep: nothing lost, re-sends included
+    for topic in ("/imu/data", "/setpoint", "/command/motor_speed"):
+        assert len(stamps[topic]) >= 1000, topic  # every step answered (the last state may be unanswered)
+    assert first_odom is not None and first_odom.pose.pose.position.z == 1.0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["bag"]["counts"] == counts
+    assert not list(tmp_path.glob("*.png"))  # --no-plot
+
+
+def test_fly_no_record(tmp_path: Path) -> None:
+    proc = fly("--duration", "0.5", "--no-record", out=tmp_path)
+    try:
+        _, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert not (tmp_path / "bag").exists()
+    assert json.loads((tmp_path / "summary.json").read_text())["bag"] is None
 
 
 def test_fly_refuses_a_bad_vehicle_before_starting(tmp_path: Path) -> None:

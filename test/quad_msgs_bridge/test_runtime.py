@@ -10,33 +10,36 @@ from rclpy.node import Node
 
 from quad_msgs_bridge import runtime
 from quad_msgs_bridge.errors import BridgeError, ConfigError
-from quad_msgs_bridge.runtime import DISCOVERY_VAR, RateLimitedLog, RunFailed, localhost_default
+from quad_msgs_bridge.paths import config_dir
+from quad_msgs_bridge.runtime import DISCOVERY_VAR, PROFILES_VAR, RateLimitedLog, RunFailed, localhost_default
+
+PROFILE = str(config_dir() / "dds" / "fastdds.xml")
 
 
 def test_sets_localhost_when_unset() -> None:
     env: dict[str, str] = {"PATH": "/usr/bin"}
     localhost_default(env)
-    assert env == {"PATH": "/usr/bin", DISCOVERY_VAR: "LOCALHOST"}
+    assert env == {"PATH": "/usr/bin", DISCOVERY_VAR: "LOCALHOST", PROFILES_VAR: PROFILE}
 
 
 def test_drops_the_deprecated_variable_when_it_sets_the_new_one() -> None:
     env = {"ROS_LOCALHOST_ONLY": "1"}
     localhost_default(env)
-    assert env == {DISCOVERY_VAR: "LOCALHOST"}
+    assert env == {DISCOVERY_VAR: "LOCALHOST", PROFILES_VAR: PROFILE}
 
 
 @pytest.mark.parametrize("choice", ["SUBNET", "OFF", "LOCALHOST", "SYSTEM_DEFAULT", ""])
 def test_leaves_a_users_choice_alone(choice: str) -> None:
     env = {DISCOVERY_VAR: choice, "ROS_LOCALHOST_ONLY": "0"}
     localhost_default(env)
-    assert env == {DISCOVERY_VAR: choice, "ROS_LOCALHOST_ONLY": "0"}
+    assert env == {DISCOVERY_VAR: choice, "ROS_LOCALHOST_ONLY": "0", PROFILES_VAR: PROFILE}
 
 
 def test_is_idempotent() -> None:
     env = {"ROS_LOCALHOST_ONLY": "1"}
     localhost_default(env)
     localhost_default(env)
-    assert env == {DISCOVERY_VAR: "LOCALHOST"}
+    assert env == {DISCOVERY_VAR: "LOCALHOST", PROFILES_VAR: PROFILE}
 
 
 def test_exit_codes_are_distinct() -> None:

@@ -18,9 +18,11 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from .errors import BridgeError
+from .errors import BridgeError, ConfigError
+from .paths import config_dir
 
 DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+PROFILES_VAR = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 # Exit codes shared by nodes and the CLI.
 EXIT_OK = 0
@@ -33,11 +35,20 @@ def localhost_default(env: MutableMapping[str, str] = os.environ) -> None:
     """Keep DDS discovery on loopback unless the user chose a range (DESIGN pitfall 10).
 
     The deprecated ROS_LOCALHOST_ONLY is dropped when we set the new variable:
-    set beside it, rcl warns and lets the old one win.
+    set beside it, rcl warns and lets the old one win. Also points Fast DDS at
+    the project's profile (config/dds/fastdds.xml: short discovery leases), unless
+    the user chose a profile file.
     """
     if DISCOVERY_VAR not in env:
         env[DISCOVERY_VAR] = "LOCALHOST"
         env.pop("ROS_LOCALHOST_ONLY", None)
+    if PROFILES_VAR not in env:
+        try:
+            profile = config_dir() / "dds" / "fastdds.xml"
+        except ConfigError:
+            return
+        if profile.is_file():
+            env[PROFILES_VAR] = str(profile)
 
 
 class RunFailed(BridgeError):

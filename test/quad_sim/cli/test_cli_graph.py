@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from quad_msgs_bridge.runtime import DISCOVERY_VAR
+from quad_msgs_bridge.paths import config_dir
+from quad_msgs_bridge.runtime import DISCOVERY_VAR, PROFILES_VAR
 from quad_sim.cli.graph import Graph, NodeSpec, graph_env, node_command, ros_value
 
 # A stand-in node: says it is ready (after setting up its signals), then sleeps until told to stop.
@@ -100,6 +101,7 @@ def test_graph_env() -> None:
     assert env == {
         "PATH": "/bin",
         DISCOVERY_VAR: "LOCALHOST",
+        PROFILES_VAR: str(config_dir() / "dds" / "fastdds.xml"),
         "PYTHONUNBUFFERED": "1",
         "RCUTILS_COLORIZED_OUTPUT": "0",
     }

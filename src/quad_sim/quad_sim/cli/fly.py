@@ -20,6 +20,7 @@ from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import ExecutorKind, localhost_default, make_executor
 from quad_msgs_bridge.vehicle import load_vehicle
 
+from .bag.recorder import Recorder
 from .errors import CliError
 from .graph import Graph, NodeSpec
 from .monitor import Monitor
@@ -53,14 +54,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--params-file", default="", help="vehicle file (default: the Hummingbird)")
     parser.add_argument("--lockstep-timeout", type=float, default=20.0, help="wall seconds (default 20)")
+    parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
+    parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
 def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespace, duration: float) -> list[NodeSpec]:
     vehicle = load_vehicle(args.params_file) if args.params_file else None
     lockstep = args.realtime is None
-    common = {"use_sim_time": True}
-    sim = {
+    common: dict[str, object] = {"use_sim_time": True}
+    sim: dict[str, object] = {
         **common,
         "lockstep": lockstep,
         "lockstep_timeout": float(args.lockstep_timeout),
@@ -73,12 +76,13 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
-        # The PID node and our monitor read odom; wait for both so the run is whole.
-        "wait_for_subscribers": 2,
+        # The PID node, our monitor and (when recording) our recorder read odom:
+        # wait for all of them so the run is whole from step 0.
+        "wait_for_subscribers": 2 if args.no_record else 3,
     }
     if args.params_file:
         sim["params_file"] = str(args.params_file)
-    pid = {**common, "attitude_source": args.attitude_source, "wait_for_setpoint": lockstep}
+    pid: dict[str, object] = {**common, "attitude_source": args.attitude_source, "wait_for_setpoint": lockstep}
     if args.params_file:
         pid["params_file"] = str(args.params_file)
     return [
@@ -119,6 +123,8 @@ def fly(args: argparse.Namespace) -> int:
     monitor = Monitor()
     executor = make_executor(ExecutorKind.SINGLE_THREADED)
     executor.add_node(monitor)
+    # The recorder shares the monitor's node and executor: one observer process.
+    recorder = None if args.no_record else Recorder(monitor, out / "bag", log=None)
     interrupted = False
     failure: CliError | None = None
     started = time.monotonic()
@@ -133,6 +139,8 @@ def fly(args: argparse.Namespace) -> int:
             except CliError as exc:
                 failure = exc
     finally:
+        if recorder is not None:
+            recorder.close()
         executor.remove_node(monitor)
         monitor.destroy_node()
         rclpy.shutdown()
@@ -143,6 +151,7 @@ def fly(args: argparse.Namespace) -> int:
         "startup_time": (monitor.first_wall - started) if monitor.first_wall else None,
         "interrupted": interrupted,
         "failure": str(failure) if failure else None,
+        "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
     }
     try:
         wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
@@ -156,9 +165,21 @@ def fly(args: argparse.Namespace) -> int:
         data.update(summary.to_dict())
         (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
         _print_summary(summary, out)
+    if recorder is not None and not args.no_plot and "summary_error" not in data:
+        _plot(out, args)
     if failure is not None:
         raise failure
     return 130 if interrupted else 0
+
+
+def _plot(out: Path, args: argparse.Namespace) -> None:
+    """The paper's Fig. 7 and 8 (and filter vs truth), from the bag alone, like `quadsim plot`."""
+    from .bagdata import read_flight
+    from .plot import write_figures
+
+    data = read_flight(out / "bag")
+    for path in write_figures(data, out, progress=lambda line: _say(line, args)):
+        print(f"figure: {path}", flush=True)
 
 
 def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, args: argparse.Namespace) -> None:

@@ -3,20 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from collections.abc import Callable, Sequence
 
 from quad_msgs_bridge.errors import BridgeError
 from quad_msgs_bridge.runtime import localhost_default
 
-from . import fly, run
+from . import bag, fly, node, param, plot, render, run, topic
 from .errors import CliError
 
 Verb = Callable[[argparse.Namespace], int]
-
-# Verb groups, in the order `quadsim --help` lists them.
-GROUPS = ("bag", "topic", "node", "param", "plot", "render")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,16 +25,8 @@ def build_parser() -> argparse.ArgumentParser:
         sub = verbs.add_parser(name, help=text, description=text)
         module.add_arguments(sub)
         sub.set_defaults(func=getattr(module, name))
-    for group in GROUPS:
-        # Each group module adds its verb (and sub-verbs) with register(verbs),
-        # setting func on every leaf parser.
-        try:
-            module = importlib.import_module(f"{__package__}.{group}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}.{group}":
-                raise
-            continue
-        module.register(verbs)
+    for group in (bag, topic, node, param, plot, render):
+        group.register(verbs)  # adds its verb (and sub-verbs), func set on every leaf parser
     return parser
 
 

@@ -74,6 +74,29 @@ class CliNode:
             self.executor.spin_once(timeout_sec=0.05)
         return done()
 
+    def discover(self, seconds: float, *, quiet: float = 0.5) -> None:
+        """Spin while discovery fills the graph: until it has stayed unchanged ``quiet`` s, at most ``seconds``.
+
+        A fresh node knows nothing of the graph (ros2cli's daemon hides this);
+        listing at once would show an empty or partial graph.
+        """
+
+        def snapshot() -> tuple[tuple[object, ...], ...]:
+            names = tuple(sorted(self.node.get_node_names_and_namespaces()))
+            topics = tuple(sorted((t, tuple(ts)) for t, ts in self.node.get_topic_names_and_types()))
+            counts = tuple((self.node.count_publishers(t), self.node.count_subscribers(t)) for t, _ in topics)
+            return names, topics, counts
+
+        deadline = time.monotonic() + seconds
+        last, since = snapshot(), time.monotonic()
+        while time.monotonic() < deadline:
+            self.spin_for(0.05)
+            now = snapshot()
+            if now != last:
+                last, since = now, time.monotonic()
+            elif len(now[0]) > 1 and time.monotonic() - since >= quiet:
+                return  # more than our own node, and nothing new for a while
+
     def topic_types(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
 

@@ -1,0 +1,45 @@
+"""``quadsim node list [-a] [-c]``: the nodes of the graph, fully qualified and sorted, like ros2 node list."""
+
+from __future__ import annotations
+
+import argparse
+
+from .nodehelper import cli_node
+
+
+def register(verbs: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    text = "inspect nodes, like ros2 node"
+    parser = verbs.add_parser("node", help=text, description=text)
+    sub = parser.add_subparsers(dest="node_verb", metavar="VERB", required=True)
+    leaf = sub.add_parser("list", help="output a list of available nodes", description="output a list of nodes")
+    leaf.add_argument("-a", "--all", action="store_true", help="display all nodes even hidden ones")
+    leaf.add_argument("-c", "--count-nodes", action="store_true", help="only display the number of nodes discovered")
+    leaf.add_argument("--spin-time", type=float, default=3.0, metavar="S", help="at most this long for discovery")
+    leaf.set_defaults(func=list_nodes)
+
+
+def full_name(name: str, namespace: str) -> str:
+    return namespace.rstrip("/") + "/" + name
+
+
+def is_hidden(name: str) -> bool:
+    return name.startswith("_")
+
+
+def list_nodes(args: argparse.Namespace) -> int:
+    with cli_node("_quadsim_node") as cli:
+        cli.discover(args.spin_time)
+        own = cli.node.get_fully_qualified_name()
+        names = sorted(
+            {
+                full_name(name, namespace)
+                for name, namespace in cli.node.get_node_names_and_namespaces()
+                if (args.all or not is_hidden(name)) and full_name(name, namespace) != own
+            }
+        )
+    if args.count_nodes:
+        print(len(names))
+    else:
+        for name in names:
+            print(name)
+    return 0
