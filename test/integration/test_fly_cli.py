@@ -13,7 +13,13 @@ import time
 from pathlib import Path
 
 import pytest
-from rosharness import wait_for
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from rosharness import RosHarness, wait_for
+
+from quad_msgs_bridge import contract
 
 pytestmark = pytest.mark.integration
 
@@ -194,6 +200,10 @@ def test_ctrl_c_stops_every_process(tmp_path: Path) -> None:
         proc.kill()
     assert proc.returncode == 130, err
     assert "interrupted" in err
+    # Ctrl-C closes the bag properly: metadata written, the MCAP summary readable.
+    info = subprocess.run([QUADSIM, "bag", "info", str(tmp_path / "bag")], capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0, info.stderr
+    assert "Topic: /odom | Type: nav_msgs/msg/Odometry" in info.stdout
     assert all(not Path(f"/proc/{pid}").exists() or _zombie(pid) for pid in children)
     assert (tmp_path / "summary.json").is_file()
 
@@ -218,3 +228,55 @@ def test_fly_free_running_applies_commands_as_they_come(tmp_path: Path) -> None:
     assert summary["clock_skipped_steps"] == 0
     assert summary["altitude_rise_time"] is not None  # the controller closed the loop on the way up
     assert summary["nan_values"] == 0
+
+
+def stamp_ns(stamp: object) -> int:
+    return int(stamp.sec) * 10**9 + int(stamp.nanosec)  # type: ignore[attr-defined]
+
+
+def test_bag_play_of_a_flown_bag_delivers_every_message_in_order(tmp_path: Path, ros: RosHarness) -> None:
+    proc = fly("--duration", "1", "--no-plot", out=tmp_path)
+    try:
+        _, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with next((tmp_path / "bag").glob("*.mcap")).open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        recorded = [
+            (stamp_ns(m.header.stamp), m.pose.pose.position.z)
+            for _, _, _, m in reader.iter_decoded_messages(topics=["/odom"])
+        ]
+
+    class Listener(Node):
+        def __init__(self, context: Context) -> None:
+            super().__init__("fly_bag_listener", context=context)
+            self.odom: list[tuple[int, float]] = []
+            self.clock: list[int] = []
+            self.create_subscription(
+                Odometry,
+                "/odom",
+                lambda m: self.odom.append(
+                    (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.pose.pose.position.z)
+                ),
+                contract.OBSERVER,
+            )
+            self.create_subscription(
+                Clock, "/clock", lambda m: self.clock.append(m.clock.sec * 10**9 + m.clock.nanosec), 10
+            )
+
+    listener = ros.add(Listener)
+    assert isinstance(listener, Listener)
+    play = subprocess.run(
+        [QUADSIM, "bag", "play", str(tmp_path / "bag"), "--topics", "/odom", "--clock", "100",
+         "--rate", "4", "--wait-for-subscribers", "1"],
+        capture_output=True, text=True, timeout=300, env=dict(os.environ),
+    )  # fmt: skip
+    assert play.returncode == 0, play.stderr
+    wait_for(lambda: len(listener.odom) >= len(recorded), timeout=60, what="every recorded odometry message")
+    assert listener.odom == recorded  # every message, in the recorded order, re-sent steps included
+    assert len(listener.clock) >= 2 and all(b >= a for a, b in zip(listener.clock, listener.clock[1:], strict=False))
+    assert listener.clock[-1] > listener.clock[0]  # /clock advanced
