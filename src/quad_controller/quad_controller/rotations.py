@@ -68,3 +68,12 @@ def euler_rates(roll: float, pitch: float, rates: np.ndarray) -> np.ndarray:
         cp = math.copysign(_COS_PITCH_FLOOR, cp)
     tp = math.sin(pitch) / cp
     return np.array([p + tp * (sr * q + cr * r), cr * q - sr * r, (sr * q + cr * r) / cp])
+
+
+def quaternions_to_euler(q: np.ndarray) -> np.ndarray:
+    """(n, 4) xyzw quaternions -> (n, 3) roll, pitch, yaw (ZYX), rad; the array form of quaternion_to_euler."""
+    x, y, z, w = np.asarray(q, dtype=float).reshape(-1, 4).T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)

@@ -133,12 +133,13 @@ def test_zero_stamps_fall_back_to_bag_time(bags: dict[str, Path]) -> None:
     assert data.estimate is None and data.motor_speeds is None and data.setpoint is None and data.clock is None
 
 
-def test_euler_matches_summary() -> None:
-    from quad_sim.cli.summary import euler_zyx as summary_euler
+def test_euler_matches_the_scalar_conversion() -> None:
+    from quad_controller.rotations import quaternion_to_euler
 
     q = np.random.default_rng(1).normal(size=(50, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    np.testing.assert_allclose(euler_zyx(q), summary_euler(q), atol=1e-12)
+    expected = np.array([quaternion_to_euler(row) for row in q])
+    np.testing.assert_allclose(euler_zyx(q), expected, atol=1e-12)
 
 
 # --- namespace --------------------------------------------------------------------------------

@@ -19,6 +19,8 @@ import numpy as np
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
+from quad_controller.rotations import quaternions_to_euler as euler_zyx
+
 from .errors import CliError
 
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
@@ -39,19 +41,6 @@ TYPES = {
     CLOCK: "rosgraph_msgs/msg/Clock",
 }
 ROTORS = 4
-
-
-def euler_zyx(q: np.ndarray) -> np.ndarray:
-    """(n, 4) xyzw quaternions -> (n, 3) roll, pitch, yaw (ZYX), rad.
-
-    The same formula as ``summary.euler_zyx``; repeated here because summary.py imports the
-    rclpy listener, and reading a bag must not need rclpy.
-    """
-    x, y, z, w = np.asarray(q, dtype=float).reshape(-1, 4).T
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
 
 
 def topic_name(namespace: str, relative: str) -> str:

@@ -8,18 +8,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from quad_controller.rotations import quaternions_to_euler as euler_zyx
+
 from .monitor import Record
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
-
-
-def euler_zyx(q: np.ndarray) -> np.ndarray:
-    """(n, 4) xyzw quaternions -> (n, 3) roll, pitch, yaw (ZYX), rad."""
-    x, y, z, w = q.T
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
 
 
 @dataclass(frozen=True)
