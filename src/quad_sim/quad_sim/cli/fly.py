@@ -7,6 +7,7 @@ import json
 import os
 import sys
 import time
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 
@@ -125,6 +126,10 @@ def fly(args: argparse.Namespace) -> int:
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
     recorder = None if args.no_record else Recorder(monitor, out / "bag", log=None)
+
+    def received() -> int:
+        return monitor.received + (recorder.message_count if recorder is not None else 0)
+
     interrupted = False
     failure: CliError | None = None
     started = time.monotonic()
@@ -132,7 +137,7 @@ def fly(args: argparse.Namespace) -> int:
         with Graph(specs, log_dir=out / "logs") as graph:
             _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
             try:
-                _watch(graph, monitor, executor, duration, args)
+                _watch(graph, monitor, executor, duration, args, received)
             except KeyboardInterrupt:
                 interrupted = True
                 _say("\ninterrupted: stopping every node", args, force=True)
@@ -182,7 +187,14 @@ def _plot(out: Path, args: argparse.Namespace) -> None:
         print(f"figure: {path}", flush=True)
 
 
-def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, args: argparse.Namespace) -> None:
+def _watch(
+    graph: Graph,
+    monitor: Monitor,
+    executor: Executor,
+    duration: float,
+    args: argparse.Namespace,
+    received: Callable[[], int],
+) -> None:
     """Spin the monitor until the simulator ends its run; raise CliError when a node dies."""
     last_check = last_print = time.monotonic()
     sim = graph.get("sim_node")
@@ -193,7 +205,7 @@ def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, 
             continue
         last_check = now
         if sim.process.poll() == 0:
-            _drain(executor, monitor)
+            _drain(executor, received)
             _progress(monitor, duration, args, end="\n")
             return
         dead = graph.exited()
@@ -207,14 +219,17 @@ def _watch(graph: Graph, monitor: Monitor, executor: Executor, duration: float, 
             _progress(monitor, duration, args)
 
 
-def _drain(executor: Executor, monitor: Monitor, quiet_for: float = 0.5) -> None:
-    """Take the messages still in flight after the simulator has ended."""
+def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 0.5) -> None:
+    """Take the messages still in flight after the simulator has ended.
 
-    seen, last = monitor.received, time.monotonic()
+    ``received`` counts what every observer (monitor and recorder) has taken so
+    far: on one executor one of them can lag behind the other.
+    """
+    seen, last = received(), time.monotonic()
     while time.monotonic() - last < quiet_for:
         executor.spin_once(timeout_sec=0.05)
-        if monitor.received != seen:
-            seen, last = monitor.received, time.monotonic()
+        if received() != seen:
+            seen, last = received(), time.monotonic()
 
 
 def _progress(monitor: Monitor, duration: float, args: argparse.Namespace, end: str = "") -> None:
