@@ -58,13 +58,19 @@ def fly(*args: str, out: Path) -> subprocess.Popen[str]:
     )
 
 
-def test_fly_writes_a_summary(tmp_path: Path) -> None:
-    proc = fly("--duration", "2.5", out=tmp_path)
+def fly_to_end(*args: str, out: Path, timeout: float = 600) -> tuple[int, str, str]:
+    """Run ``quadsim fly`` to its end; (exit code, stdout, stderr). Killed if the test fails first."""
+    proc = fly(*args, out=out)
     try:
-        out, err = proc.communicate(timeout=600)
+        stdout, stderr = proc.communicate(timeout=timeout)
     finally:
         proc.kill()
-    assert proc.returncode == 0, err
+    return proc.returncode, stdout, stderr
+
+
+def test_fly_writes_a_summary(tmp_path: Path) -> None:
+    code, out, err = fly_to_end("--duration", "2.5", out=tmp_path, timeout=600)
+    assert code == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == 2.5 * 500 + 1, summary["messages"]
     assert summary["clock_strictly_increasing"] and summary["clock_skipped_steps"] == 0
@@ -96,12 +102,8 @@ def published_counts(sim_log: Path) -> dict[str, int]:
 
 
 def test_fly_records_every_message_published(tmp_path: Path) -> None:
-    proc = fly("--duration", "2", "--no-plot", out=tmp_path)
-    try:
-        _, err = proc.communicate(timeout=600)
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, err
+    code, _, err = fly_to_end("--duration", "2", "--no-plot", out=tmp_path, timeout=600)
+    assert code == 0, err
     # Read back with the independent mcap library, not our code path.
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -130,12 +132,8 @@ def test_fly_records_every_message_published(tmp_path: Path) -> None:
 
 
 def test_fly_no_record(tmp_path: Path) -> None:
-    proc = fly("--duration", "0.5", "--no-record", out=tmp_path)
-    try:
-        _, err = proc.communicate(timeout=600)
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, err
+    code, _, err = fly_to_end("--duration", "0.5", "--no-record", out=tmp_path, timeout=600)
+    assert code == 0, err
     assert not (tmp_path / "bag").exists()
     assert json.loads((tmp_path / "summary.json").read_text())["bag"] is None
 
@@ -143,12 +141,8 @@ def test_fly_no_record(tmp_path: Path) -> None:
 def test_fly_refuses_a_bad_vehicle_before_starting(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: broken\nmass: {value: -1.0, unit: kg}\n")
-    proc = fly("--params-file", str(bad), "--duration", "1", out=tmp_path / "run")
-    try:
-        _, err = proc.communicate(timeout=300)
-    finally:
-        proc.kill()
-    assert proc.returncode == 2
+    code, _, err = fly_to_end("--params-file", str(bad), "--duration", "1", out=tmp_path / "run", timeout=300)
+    assert code == 2
     assert f"{bad}: missing key" in err
     assert "Traceback" not in err
     assert not (tmp_path / "run" / "logs").exists()
@@ -216,12 +210,8 @@ def _zombie(pid: int) -> bool:
 
 
 def test_fly_free_running_applies_commands_as_they_come(tmp_path: Path) -> None:
-    proc = fly("--realtime", "--duration", "2", out=tmp_path)
-    try:
-        _, err = proc.communicate(timeout=300)
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, err
+    code, _, err = fly_to_end("--realtime", "--duration", "2", out=tmp_path, timeout=300)
+    assert code == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["lockstep"] is False
     assert summary["steps"] == 2 * 500 + 1  # every step is still published, paced by the wall clock
@@ -235,12 +225,8 @@ def stamp_ns(stamp: object) -> int:
 
 
 def test_bag_play_of_a_flown_bag_delivers_every_message_in_order(tmp_path: Path, ros: RosHarness) -> None:
-    proc = fly("--duration", "1", "--no-plot", out=tmp_path)
-    try:
-        _, err = proc.communicate(timeout=600)
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, err
+    code, _, err = fly_to_end("--duration", "1", "--no-plot", out=tmp_path, timeout=600)
+    assert code == 0, err
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 

@@ -6,11 +6,14 @@ starts is stopped by pid when the test ends, pass or fail (Graph.__exit__).
 
 from __future__ import annotations
 
-import itertools
+import fcntl
 import os
+import tempfile
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import IO
 
 import rclpy
 from rclpy.context import Context
@@ -59,18 +62,58 @@ def wait_for(predicate: Callable[[], bool], *, timeout: float, what: str, poll: 
         time.sleep(poll)
 
 
-_domains = itertools.count()
+LOCK_DIR = Path(tempfile.gettempdir()) / "quadsim-ros-domains"
+# A domain is left alone for this long after a test gave it up: longer than the
+# 5 s discovery lease of config/dds/fastdds.xml, so no ghost of that test is left.
+QUIET_AFTER_RELEASE = 10.0
+_held: IO[str] | None = None
 
 
 def fresh_domain() -> int:
-    """Move this process (and what it starts from now on) to a DDS domain no earlier test used.
+    """Move this process (and what it starts from now on) to a DDS domain of its own.
 
-    A process killed with SIGKILL stays in the discovery data of its domain until
-    its lease runs out (seconds), and its readers still count as subscribers;
-    a new domain per test keeps such ghosts from the tests that follow. The base
-    derives from the pid so that parallel runs of the suite do not meet.
+    Every call takes a domain that no other process holds (an flock on a file
+    per domain, so parallel runs of the suite never meet) and that nobody left
+    within QUIET_AFTER_RELEASE seconds. A process killed with SIGKILL stays in
+    its domain's discovery data until its lease runs out, and its readers still
+    count as subscribers; a quiet domain keeps such ghosts from later tests.
+    The previous domain of this process is released.
     """
-    base = 1 + (os.getpid() * 37) % 100
-    domain = 1 + (base + next(_domains)) % 100  # 1..100: within the default port mapping
-    os.environ["ROS_DOMAIN_ID"] = str(domain)
-    return domain
+    global _held
+    LOCK_DIR.mkdir(exist_ok=True)
+    _release()
+    start = (os.getpid() * 37) % 100
+    for attempt in range(400):
+        domain = 1 + (start + attempt) % 100  # 1..100: within the default port mapping
+        handle = (LOCK_DIR / f"{domain}.lock").open("a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            continue
+        handle.seek(0)
+        released = handle.read().strip()
+        if released and time.time() - float(released) < QUIET_AFTER_RELEASE:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+            if attempt % 100 == 99:
+                time.sleep(1.0)  # every domain busy or recently used: wait for one to quieten
+            continue
+        _held = handle
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        return domain
+    raise RuntimeError("no free ROS domain in 1..100")
+
+
+def _release() -> None:
+    """Give up this process's domain, noting when, so the next taker can wait out ghosts."""
+    global _held
+    if _held is None:
+        return
+    _held.seek(0)
+    _held.truncate()
+    _held.write(f"{time.time()}\n")
+    _held.flush()
+    fcntl.flock(_held, fcntl.LOCK_UN)
+    _held.close()
+    _held = None

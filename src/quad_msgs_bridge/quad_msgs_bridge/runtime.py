@@ -15,6 +15,7 @@ from collections.abc import Callable, MutableMapping
 from typing import Protocol
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -119,10 +120,26 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         code = EXIT_CONFIG
     finally:
         if node is not None:
+            _flush_publishers(node)
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def _flush_publishers(node: Node, timeout: float = 2.0) -> None:
+    """Let readers acknowledge what this node published last, before its writers go away.
+
+    Only possible while the context is up (a node ending its own run); after a
+    Ctrl-C the context is already shut down and the handles are gone.
+    """
+    if not node.context.ok():
+        return
+    for pub in node.publishers:
+        try:
+            pub.wait_for_all_acked(Duration(seconds=timeout))
+        except Exception:  # noqa: BLE001 - best effort on the way out; never mask the real exit
+            return
 
 
 def _report(node: Node | None, message: str) -> None:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -192,6 +193,7 @@ class SimNode(Node):
         while rclpy.ok():
             if self.duration_ns and frame.stamp_ns >= self.duration_ns:
                 self.get_logger().info(f"reached {frame.stamp_ns / 1e9:.3f} s of sim time, published {self.published}")
+                self._flush()
                 self._report_cost()
                 return
             t0 = clock()
@@ -205,6 +207,14 @@ class SimNode(Node):
             cost["physics"] += t2 - t1
             cost["publish"] += t3 - t2
             cost["steps"] += 1
+
+    def _flush(self, timeout: float = 10.0) -> None:
+        """Stay until every reader acknowledged the last step: a writer that goes away
+        takes its unacknowledged messages with it (measured: under load a recorder lost
+        the final step of a run)."""
+        for pub in (self.imu_pub, self.clock_pub, self.odom_pub, self.speeds_pub):
+            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+                self.get_logger().warning(f"{pub.topic_name}: not every reader acknowledged within {timeout:g} s")
 
     def _report_cost(self) -> None:
         """Where a step's wall time went: the next optimisation should be obvious from this line."""

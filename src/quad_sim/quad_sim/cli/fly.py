@@ -219,7 +219,7 @@ def _watch(
             _progress(monitor, duration, args)
 
 
-def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 0.5) -> None:
+def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1.0) -> None:
     """Take the messages still in flight after the simulator has ended.
 
     ``received`` counts what every observer (monitor and recorder) has taken so
