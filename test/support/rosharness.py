@@ -66,7 +66,7 @@ LOCK_DIR = Path(tempfile.gettempdir()) / "quadsim-ros-domains"
 # A domain is left alone for this long after a test gave it up: longer than the
 # 5 s discovery lease of config/dds/fastdds.xml, so no ghost of that test is left.
 QUIET_AFTER_RELEASE = 10.0
-_held: IO[str] | None = None
+_held: list[IO[str]] = []
 
 
 def fresh_domain() -> int:
@@ -77,11 +77,17 @@ def fresh_domain() -> int:
     within QUIET_AFTER_RELEASE seconds. A process killed with SIGKILL stays in
     its domain's discovery data until its lease runs out, and its readers still
     count as subscribers; a quiet domain keeps such ghosts from later tests.
-    The previous domain of this process is released.
+    The domains this process held before are released.
     """
-    global _held
-    LOCK_DIR.mkdir(exist_ok=True)
     _release()
+    domain = another_domain()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    return domain
+
+
+def another_domain() -> int:
+    """Hold one more free, quiet domain (for a test that runs two graphs side by side)."""
+    LOCK_DIR.mkdir(exist_ok=True)
     start = (os.getpid() * 37) % 100
     for attempt in range(400):
         domain = 1 + (start + attempt) % 100  # 1..100: within the default port mapping
@@ -89,7 +95,7 @@ def fresh_domain() -> int:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            handle.close()
+            handle.close()  # held by another process, or by this one already
             continue
         handle.seek(0)
         released = handle.read().strip()
@@ -99,21 +105,18 @@ def fresh_domain() -> int:
             if attempt % 100 == 99:
                 time.sleep(1.0)  # every domain busy or recently used: wait for one to quieten
             continue
-        _held = handle
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        _held.append(handle)
         return domain
     raise RuntimeError("no free ROS domain in 1..100")
 
 
 def _release() -> None:
-    """Give up this process's domain, noting when, so the next taker can wait out ghosts."""
-    global _held
-    if _held is None:
-        return
-    _held.seek(0)
-    _held.truncate()
-    _held.write(f"{time.time()}\n")
-    _held.flush()
-    fcntl.flock(_held, fcntl.LOCK_UN)
-    _held.close()
-    _held = None
+    """Give up this process's domains, noting when, so the next taker can wait out ghosts."""
+    while _held:
+        handle = _held.pop()
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{time.time()}\n")
+        handle.flush()
+        fcntl.flock(handle, fcntl.LOCK_UN)
+        handle.close()
