@@ -8,6 +8,7 @@ filter update, so re-sends never change the estimate.
 from __future__ import annotations
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.context import Context
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
@@ -21,8 +22,8 @@ from .gains import load_gains
 
 
 class FilterNode(Node):
-    def __init__(self) -> None:
-        super().__init__("filter_node")
+    def __init__(self, *, context: Context | None = None) -> None:
+        super().__init__("filter_node", context=context)
         self.declare_parameter(
             "gains_file", "", ParameterDescriptor(description="controller file; empty = config/controller/pid.yaml")
         )

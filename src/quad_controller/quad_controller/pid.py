@@ -50,6 +50,14 @@ class PID:
         self.output_limit = _limit("output_limit", output_limit)
         self.reset()
 
+    def set_gains(self, *, kp: float | None = None, ki: float | None = None, kd: float | None = None) -> None:
+        """Change gains in flight, keeping the integral state; all are checked before any is set."""
+        new = {
+            name: _gain(name, value) if value is not None else getattr(self, name)
+            for name, value in (("kp", kp), ("ki", ki), ("kd", kd))
+        }
+        self.kp, self.ki, self.kd = new["kp"], new["ki"], new["kd"]
+
     def reset(self) -> None:
         self.integral = 0.0
         self._previous_error: float | None = None

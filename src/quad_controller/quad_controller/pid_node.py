@@ -8,10 +8,13 @@ command/motor_speed stamped t. A re-sent odom(t) gets the same command again.
 from __future__ import annotations
 
 import enum
+import math
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError, MessageError
@@ -30,8 +33,8 @@ class AttitudeSource(enum.Enum):
 
 
 class PidNode(Node):
-    def __init__(self) -> None:
-        super().__init__("pid_node")
+    def __init__(self, *, context: Context | None = None) -> None:
+        super().__init__("pid_node", context=context)
         declare = {
             "params_file": ("", "vehicle parameter file; empty = the bundled Hummingbird"),
             "gains_file": ("", "controller gains file; empty = config/controller/pid.yaml"),
@@ -51,6 +54,22 @@ class PidNode(Node):
             ) from None
         self.wait_for_setpoint = bool(p("wait_for_setpoint").value)
         self.controller = AltitudeAttitudeController(self.vehicle, gains)
+        # Gains are live parameters (`quadsim param set /pid_node roll.kp 30.0`): a
+        # valid value takes effect at the next step, an invalid one is refused.
+        self._pids = {
+            "altitude": self.controller.altitude_pid,
+            "roll": self.controller.roll_pid,
+            "pitch": self.controller.pitch_pid,
+            "yaw": self.controller.yaw_pid,
+        }
+        for axis, pid in self._pids.items():
+            for term in ("kp", "ki", "kd"):
+                self.declare_parameter(
+                    f"{axis}.{term}",
+                    float(getattr(pid, term)),
+                    ParameterDescriptor(description=f"{axis} PID {term} (controller units, see pid.yaml); >= 0"),
+                )
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.log = RateLimitedLog(self)
         self.imu: conversions.ImuReading | None = None
         self.odom: conversions.OdometryReading | None = None
@@ -68,6 +87,27 @@ class PidNode(Node):
         if self.source is AttitudeSource.FILTER:
             self.create_subscription(contract.IMU.msg_type, contract.IMU.name, self._on_imu, contract.IMU.qos)
         self.get_logger().info(f"PID on {self.source.value} attitude, wait_for_setpoint={self.wait_for_setpoint}")
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        changes: dict[str, dict[str, float]] = {}
+        for param in params:
+            axis, _, term = param.name.partition(".")
+            if axis not in self._pids or term not in ("kp", "ki", "kd"):
+                if param.name in ("params_file", "gains_file", "attitude_source", "wait_for_setpoint"):
+                    return SetParametersResult(successful=False, reason=f"{param.name} is read at start-up only")
+                continue  # use_sim_time and other rclpy parameters
+            value = param.value
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                return SetParametersResult(
+                    successful=False, reason=f"{param.name} must be a finite number >= 0, got {value!r}"
+                )
+            changes.setdefault(axis, {})[term] = float(value)
+        for axis, gains in changes.items():
+            self._pids[axis].set_gains(**gains)
+            self.get_logger().info(
+                f"{axis} gains now kp={self._pids[axis].kp} ki={self._pids[axis].ki} kd={self._pids[axis].kd}"
+            )
+        return SetParametersResult(successful=True)
 
     def _on_odom(self, msg: object) -> None:
         try:

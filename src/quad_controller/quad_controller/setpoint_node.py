@@ -7,6 +7,7 @@ the controller can wait for the setpoint of exactly the step it is closing.
 from __future__ import annotations
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.context import Context
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -19,8 +20,8 @@ from .scenario import load_scenario
 
 
 class SetpointNode(Node):
-    def __init__(self) -> None:
-        super().__init__("setpoint_node")
+    def __init__(self, *, context: Context | None = None) -> None:
+        super().__init__("setpoint_node", context=context)
         self.declare_parameter(
             "scenario", "paper", ParameterDescriptor(description="scenario name in config/scenarios/ or a path")
         )

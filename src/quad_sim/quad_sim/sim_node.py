@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.node import Node
@@ -51,8 +52,8 @@ PARAMETERS: dict[str, tuple[object, str]] = {
 
 
 class SimNode(Node):
-    def __init__(self) -> None:
-        super().__init__("sim_node")
+    def __init__(self, *, context: Context | None = None) -> None:
+        super().__init__("sim_node", context=context)
         for name, (default, text) in PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
         p = self.get_parameter
