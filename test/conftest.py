@@ -8,6 +8,7 @@ import os
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 # The project's Fast DDS profile (short discovery leases), as every quadsim process loads it.
+from rosfixtures import own_domain, ros, sim_env  # noqa: F401 - fixtures for every test
 from rosharness import fresh_domain
 
 from quad_msgs_bridge.runtime import localhost_default

@@ -1,26 +1,13 @@
-"""Fixtures for tests that start real ROS 2 processes.
+"""Every integration test runs in a DDS domain of its own (fixtures: test/support/rosfixtures.py).
 
-Every test gets its own rclpy context and executor thread, and every process it
-starts is stopped by pid when the test ends, pass or fail (Graph.__exit__).
+Every process a test starts is stopped by pid when the test ends, pass or fail.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
-from rosharness import RosHarness, fresh_domain
-
-
-@pytest.fixture
-def ros() -> Iterator[RosHarness]:
-    harness = RosHarness()
-    try:
-        yield harness
-    finally:
-        harness.close()
 
 
 @pytest.fixture(autouse=True)
-def own_domain() -> int:
-    return fresh_domain()
+def _own_domain(own_domain: int) -> int:
+    return own_domain

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clisim import stop
 from rclpy.context import Context
 from rclpy.node import Node
 from rosharness import RosHarness, wait_for
@@ -75,16 +75,6 @@ def start_sim(log: Path, *params: str, env: dict[str, str] | None = None) -> sub
     return subprocess.Popen(
         args, stdout=log.open("wb"), stderr=subprocess.STDOUT, start_new_session=True, env=env or dict(os.environ)
     )
-
-
-def stop(proc: subprocess.Popen[bytes]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.fixture

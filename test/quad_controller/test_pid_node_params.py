@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import subprocess
 from collections.abc import Iterator
 from pathlib import Path
@@ -12,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
-from clisim import QUADSIM, quadsim
+from clisim import QUADSIM, quadsim, stop
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rosharness import fresh_domain, wait_for
@@ -87,11 +86,6 @@ def test_param_set_from_the_command_line(tmp_path: Path) -> None:
         got = quadsim("param", "get", "/pid_node", "roll.kp")
         assert "Double value is: 30.0" in got.stdout
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop(proc)
         log.close()
     assert "roll gains now kp=30.0" in (tmp_path / "pid.log").read_text()

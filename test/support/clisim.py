@@ -32,7 +32,7 @@ SIM_ARGS = [
 ]
 
 
-def _stop(process: subprocess.Popen[bytes], *, grace: float = 5.0) -> None:
+def stop(process: subprocess.Popen[bytes], *, grace: float = 5.0) -> None:
     """SIGINT, then SIGKILL, to this one pid."""
     if process.poll() is not None:
         return
@@ -59,7 +59,7 @@ def running_sim(log: Path, env: Mapping[str, str] | None = None) -> Iterator[sub
         try:
             yield process
         finally:
-            _stop(process)
+            stop(process)
 
 
 @dataclass

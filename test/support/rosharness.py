@@ -11,7 +11,8 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
 
@@ -86,7 +87,27 @@ def fresh_domain() -> int:
 
 
 def another_domain() -> int:
-    """Hold one more free, quiet domain (for a test that runs two graphs side by side)."""
+    """Hold one more free, quiet domain (for a test that runs two graphs side by side).
+
+    Released with the others at the next fresh_domain().
+    """
+    handle, domain = _acquire()
+    _held.append(handle)
+    return domain
+
+
+@contextmanager
+def held_domain() -> Iterator[int]:
+    """A free, quiet domain held for the block, whatever fresh_domain() does meanwhile
+    (a module-scoped graph that outlives the per-test domains)."""
+    handle, domain = _acquire()
+    try:
+        yield domain
+    finally:
+        _give_back(handle)
+
+
+def _acquire() -> tuple[IO[str], int]:
     LOCK_DIR.mkdir(exist_ok=True)
     start = (os.getpid() * 37) % 100
     for attempt in range(400):
@@ -105,18 +126,20 @@ def another_domain() -> int:
             if attempt % 100 == 99:
                 time.sleep(1.0)  # every domain busy or recently used: wait for one to quieten
             continue
-        _held.append(handle)
-        return domain
+        return handle, domain
     raise RuntimeError("no free ROS domain in 1..100")
 
 
 def _release() -> None:
     """Give up this process's domains, noting when, so the next taker can wait out ghosts."""
     while _held:
-        handle = _held.pop()
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{time.time()}\n")
-        handle.flush()
-        fcntl.flock(handle, fcntl.LOCK_UN)
-        handle.close()
+        _give_back(_held.pop())
+
+
+def _give_back(handle: IO[str]) -> None:
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{time.time()}\n")
+    handle.flush()
+    fcntl.flock(handle, fcntl.LOCK_UN)
+    handle.close()

@@ -2,33 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import re
-from collections.abc import Iterator
 
 import pytest
 import yaml
-from clisim import Result, quadsim, running_sim
-from rosharness import fresh_domain, wait_for
+from clisim import Result, quadsim
 
-pytestmark = pytest.mark.integration
-
-
-@pytest.fixture(scope="module")
-def sim_env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
-    fresh_domain()
-    env = dict(os.environ)
-    log = tmp_path_factory.mktemp("sim") / "sim_node.log"
-    with running_sim(log, env) as process:
-        probe = lambda: quadsim("node", "list", env=env)  # noqa: E731
-        wait_for(lambda: process.poll() is not None or "/sim_node" in probe().stdout, timeout=60, what="sim_node")
-        assert process.poll() is None, log.read_text()
-        yield env
-
-
-@pytest.fixture(autouse=True)
-def own_domain() -> int:
-    return fresh_domain()
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("own_domain")]
 
 
 def one_line_error(result: Result, match: str) -> None:

@@ -11,6 +11,7 @@ import pytest
 
 from quad_sim.cli.monitor import Record, Series
 from quad_sim.cli.summary import RPM_PER_RAD_S, RollSegment, euler_zyx, summarize
+from quad_sim.state import quat_multiply
 
 PERIOD = 0.002  # s, the fly verb's 500 Hz sensor rate
 PERIOD_NS = 2_000_000
@@ -91,19 +92,6 @@ def test_empty_series() -> None:
 # --- euler_zyx -----------------------------------------------------------------------------------
 
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
-    )
-
-
 def q_axis(axis: int, angle: float) -> np.ndarray:
     q = np.zeros(4)
     q[axis] = math.sin(angle / 2)
@@ -118,7 +106,7 @@ def q_axis(axis: int, angle: float) -> np.ndarray:
 )  # fmt: skip
 def test_euler_zyx_against_known_quaternions(rpy: tuple[float, float, float]) -> None:
     roll, pitch, yaw = rpy
-    q = quat_mul(quat_mul(q_axis(2, yaw), q_axis(1, pitch)), q_axis(0, roll))  # R = Rz Ry Rx
+    q = quat_multiply(quat_multiply(q_axis(2, yaw), q_axis(1, pitch)), q_axis(0, roll))  # R = Rz Ry Rx
     assert np.allclose(euler_zyx(q[None, :])[0], rpy, atol=1e-12)
     assert np.allclose(euler_zyx(-q[None, :])[0], rpy, atol=1e-12)  # q and -q: the same rotation
 

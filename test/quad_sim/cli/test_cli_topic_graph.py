@@ -7,38 +7,20 @@ a few times (a fresh process needs a moment to see the graph).
 
 from __future__ import annotations
 
-import os
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 import pytest
 import yaml
-from clisim import Result, quadsim, running_sim
+from clisim import Result, quadsim
 from rclpy.context import Context
 from rclpy.node import Node
-from rosharness import RosHarness, fresh_domain, wait_for
+from rosharness import RosHarness, wait_for
 from sensor_msgs.msg import JointState
 
 from quad_msgs_bridge import contract
 
-pytestmark = pytest.mark.integration
-
-
-@pytest.fixture(scope="module")
-def sim_env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
-    fresh_domain()
-    env = dict(os.environ)
-    log = tmp_path_factory.mktemp("sim") / "sim_node.log"
-    with running_sim(log, env) as process:
-        probe = lambda: quadsim("topic", "list", env=env)  # noqa: E731
-        wait_for(lambda: process.poll() is not None or "/odom" in probe().stdout, timeout=60, what="sim_node's odom")
-        assert process.poll() is None, log.read_text()
-        yield env
-
-
-@pytest.fixture(autouse=True)
-def own_domain() -> int:
-    return fresh_domain()
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("own_domain")]
 
 
 def until(run: Callable[[], Result], ok: Callable[[Result], bool], tries: int = 4) -> Result:

@@ -10,21 +10,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from rosharness import RosHarness, fresh_domain
 
 
 @pytest.fixture(autouse=True)
-def own_domain() -> int:
-    return fresh_domain()
-
-
-@pytest.fixture
-def ros() -> Iterator[RosHarness]:
-    harness = RosHarness()
-    try:
-        yield harness
-    finally:
-        harness.close()
+def _own_domain(own_domain: int) -> int:
+    return own_domain  # the shared fixture (test/support/rosfixtures.py), for every bag test
 
 
 class Procs:
