@@ -4,7 +4,7 @@
   <name>quad_controller</name>
   <version>0.1.0</version>
   <description>Complementary filter, PID altitude/attitude controller, mixer and scenario setpoints as ROS 2 nodes</description>
-  <maintainer email="quadsim@localhost">quadsim team</maintainer>
+  <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>quad_msgs_bridge</exec_depend>
   <exec_depend>rclpy</exec_depend>

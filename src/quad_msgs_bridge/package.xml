@@ -4,13 +4,14 @@
   <name>quad_msgs_bridge</name>
   <version>0.1.0</version>
   <description>Topic contract (names, types, QoS, frames), conversions and the shared vehicle record</description>
-  <maintainer email="quadsim@localhost">quadsim team</maintainer>
+  <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>

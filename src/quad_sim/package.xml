@@ -4,11 +4,12 @@
   <name>quad_sim</name>
   <version>0.1.0</version>
   <description>PyBullet quadrotor simulator: ROS-free physics, motors and sensors, and the lockstep sim_node</description>
-  <maintainer email="quadsim@localhost">quadsim team</maintainer>
+  <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>quad_msgs_bridge</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -72,4 +73,13 @@ SETPOINT = Topic(
     "setpoint", PoseStamped, RELIABLE, "altitude (position.z) and attitude (orientation) reference; x, y unused"
 )
 
-ALL_TOPICS = (CLOCK, IMU_RAW, IMU, ODOM, MOTOR_SPEEDS, MOTOR_COMMAND, SETPOINT)
+EVENTS = Topic(
+    "sim/events", DiagnosticArray, OBSERVER, "run events (crash, flip, controller_timeout); one status, name = kind"
+)
+
+# The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).
+EVENT_CRASH = "crash"
+EVENT_FLIP = "flip"
+EVENT_CONTROLLER_TIMEOUT = "controller_timeout"
+
+ALL_TOPICS = (CLOCK, IMU_RAW, IMU, ODOM, MOTOR_SPEEDS, MOTOR_COMMAND, SETPOINT, EVENTS)

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import enum
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, MutableMapping
 from typing import Protocol
@@ -18,11 +20,14 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from .errors import BridgeError, ConfigError
 from .paths import config_dir
 
 DISCOVERY_VAR = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+# Set by quadsim fly (cli/graph.py) to its own pid: a node whose parent is gone ends itself.
+PARENT_PID_VAR = "QUADSIM_PARENT_PID"
 PROFILES_VAR = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 # Exit codes shared by nodes and the CLI.
@@ -30,6 +35,7 @@ EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_CONFIG = 2
 EXIT_LOCKSTEP_TIMEOUT = 3
+EXIT_VEHICLE_EVENT = 4  # the run ended on a crash or flip (the simulator's end_on)
 
 
 def localhost_default(env: MutableMapping[str, str] = os.environ) -> None:
@@ -94,9 +100,19 @@ def spin_until_shutdown(executor: rclpy.executors.Executor) -> None:
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin (or run) it, and always clean up; return an exit code."""
+    """Init rclpy, build the node, spin (or run) it, and always clean up; return an exit code.
+
+    Ctrl-C (SIGINT) arrives as KeyboardInterrupt rather than through rclpy's
+    handler, which would shut the context down at once: with the context still
+    up, the node waits for its readers to acknowledge what it published last, so
+    a recorder keeps every message up to the interrupt.
+    """
     localhost_default()
-    rclpy.init(args=sys.argv if args is None else args)
+    # Also when started with SIGINT ignored (as a shell does for a background job):
+    # quadsim fly stops its nodes with SIGINT.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    watch_parent()
     node: Node | None = None
     code = EXIT_OK
     try:
@@ -119,25 +135,58 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         _report(node, str(exc))
         code = EXIT_CONFIG
     finally:
-        if node is not None:
-            _flush_publishers(node)
-            node.destroy_node()
+        try:
+            if node is not None:
+                _flush_publishers(node)
+                node.destroy_node()
+        except KeyboardInterrupt:
+            pass  # a second Ctrl-C: leave without waiting
         if rclpy.ok():
             rclpy.shutdown()
     return code
 
 
-def _flush_publishers(node: Node, timeout: float = 2.0) -> None:
+def watch_parent(env: MutableMapping[str, str] = os.environ, *, period: float = 0.5) -> threading.Thread | None:
+    """When started by quadsim fly, end this process cleanly (as Ctrl-C would) once fly is gone.
+
+    Without it a SIGKILLed fly leaves its nodes running: they live in their own
+    sessions so that a terminal's Ctrl-C reaches fly alone.
+    """
+    value = env.get(PARENT_PID_VAR)
+    if not value:
+        return None
+    try:
+        parent = int(value)
+    except ValueError:
+        return None
+    if os.getppid() != parent:  # started by something else that inherited the variable
+        return None
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        print(f"parent process {parent} is gone: shutting down", file=sys.stderr, flush=True)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    thread = threading.Thread(target=watch, name="quadsim-parent-watch", daemon=True)
+    thread.start()
+    return thread
+
+
+def _flush_publishers(node: Node, budget: float = 2.0) -> None:
     """Let readers acknowledge what this node published last, before its writers go away.
 
-    Only possible while the context is up (a node ending its own run); after a
-    Ctrl-C the context is already shut down and the handles are gone.
+    Bounded in total: a reader that is itself shutting down may never answer.
     """
     if not node.context.ok():
         return
+    deadline = time.monotonic() + budget
     for pub in node.publishers:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0.0:
+            return
         try:
-            pub.wait_for_all_acked(Duration(seconds=timeout))
+            pub.wait_for_all_acked(Duration(seconds=remaining))
         except Exception:  # noqa: BLE001 - best effort on the way out; never mask the real exit
             return
 
@@ -160,7 +209,8 @@ class RateLimitedLog:
         self._node = node
         self._period = period
         self._last: dict[str, float] = {}
-        self.counts: dict[str, int] = {}
+        self.counts: dict[str, int] = {}  # problems seen, by kind
+        self.logged: dict[str, int] = {}  # lines written, by kind
 
     def warn(self, kind: str, message: str) -> None:
         self.counts[kind] = self.counts.get(kind, 0) + 1
@@ -168,5 +218,6 @@ class RateLimitedLog:
         last = self._last.get(kind)
         if last is None or now - last >= self._period:
             self._last[kind] = now
+            self.logged[kind] = self.logged.get(kind, 0) + 1
             suffix = f" ({self.counts[kind]} so far)" if self.counts[kind] > 1 else ""
             self._node.get_logger().warning(f"{message}{suffix}")

@@ -1,81 +1,69 @@
 """sim_node: the PyBullet world on ROS 2 topics, in lockstep on /clock or free-running.
 
-Thin by design: the physics, motors and sensors are quad_sim.simulator; this node
-declares parameters, publishes each SensorFrame, takes commands and owns the
-lockstep protocol of DESIGN.md sec. 5.
+Thin by design: the physics, motors and sensors are quad_sim.simulator, the
+parameters and their checks quad_sim.sim_settings, crash and flip detection
+quad_sim.vehicle_events; this node publishes each SensorFrame, takes commands,
+owns the lockstep protocol of DESIGN.md sec. 5 and applies the timeout policy.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError, MessageError
+from quad_msgs_bridge.events import EventLevel, event_msg
 from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.runtime import EXIT_LOCKSTEP_TIMEOUT, RateLimitedLog, RunFailed, run_node
+from quad_msgs_bridge.runtime import (
+    EXIT_LOCKSTEP_TIMEOUT,
+    EXIT_VEHICLE_EVENT,
+    RateLimitedLog,
+    RunFailed,
+    run_node,
+)
 from quad_msgs_bridge.vehicle import load_vehicle
 
 from .backend import BackendKind, make_backend
 from .errors import SimError
 from .sensors import IdealNoise, NoiseModel, WhiteNoise
+from .sim_settings import PARAMETERS, LiveSettings, TimeoutPolicy, non_negative, positive
 from .simulator import Simulator
 from .state import SensorFrame
-
-PARAMETERS: dict[str, tuple[object, str]] = {
-    "params_file": ("", "vehicle parameter file; empty = the bundled Hummingbird"),
-    "backend": ("pybullet", "physics backend: pybullet or reference"),
-    "lockstep": (True, "advance only when the command stamped with the current time has arrived"),
-    "lockstep_timeout": (10.0, "wall seconds to wait for a command before giving up (lockstep)"),
-    "resend_period": (0.1, "wall seconds between re-sends of the current step while waiting (lockstep)"),
-    "physics_rate": (1000.0, "physics steps per sim second, Hz"),
-    "sensor_rate": (500.0, "sensor messages (and control steps) per sim second, Hz"),
-    "real_time_factor": (1.0, "sim seconds per wall second when lockstep is off"),
-    "initial_position": ([0.0, 0.0, 0.0], "[x, y, z] m of the body origin in odom; z = 0 rests on the ground"),
-    "initial_rotor_speed": (0.0, "rad/s of every rotor at t = 0; below the idle speed means idle"),
-    "wait_for_subscribers": (0, "before the first step, wait until odom has this many subscribers (observers)"),
-    "duration": (0.0, "sim seconds to run, then exit 0; 0 runs until stopped"),
-    "gui": (False, "open the PyBullet GUI (needs a display)"),
-    "seed": (0, "seed of the sensor noise generator"),
-    "gyro_noise_std": (0.0, "white gyro noise, rad/s per sample (0 = ideal)"),
-    "accel_noise_std": (0.0, "white accelerometer noise, m/s^2 per sample (0 = ideal)"),
-}
+from .vehicle_events import EventDetector, VehicleEvent
 
 
 class SimNode(Node):
     def __init__(self, *, context: Context | None = None) -> None:
         super().__init__("sim_node", context=context)
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        for name, param in PARAMETERS.items():
+            self.declare_parameter(
+                name, param.default, ParameterDescriptor(description=param.description, read_only=not param.live)
+            )
         p = self.get_parameter
-        params_file = str(p("params_file").value) or str(default_vehicle())
-        self.vehicle = load_vehicle(params_file)
+        self.vehicle = load_vehicle(str(p("params_file").value) or str(default_vehicle()))
         self.lockstep = bool(p("lockstep").value)
-        self.timeout = self._positive("lockstep_timeout")
-        self.resend_period = self._positive("resend_period")
-        self.real_time_factor = self._positive("real_time_factor")
-        physics_rate = self._positive("physics_rate")
-        sensor_rate = self._positive("sensor_rate")
-        self.wait_for_subscribers = int(p("wait_for_subscribers").value)
-        self.duration_ns = round(float(p("duration").value) * 1e9)
-        position = [float(v) for v in p("initial_position").value]
-        if len(position) != 3:
-            raise ConfigError(f"initial_position: expected [x, y, z] in m, got {position}")
         try:
-            kind = BackendKind(str(p("backend").value))
-        except ValueError:
-            allowed = ", ".join(k.value for k in BackendKind)
-            raise ConfigError(f"backend: unknown {p('backend').value!r} (allowed: {allowed})") from None
-        try:
+            self.settings = LiveSettings.from_values({n: p(n).value for n, q in PARAMETERS.items() if q.live})
+            physics_rate = positive("physics_rate", p("physics_rate").value)
+            sensor_rate = positive("sensor_rate", p("sensor_rate").value)
+            duration = non_negative("duration", p("duration").value)
+            kind = _backend_kind(p("backend").value)
+            position = [float(v) for v in p("initial_position").value]
+            if len(position) != 3:
+                raise SimError(f"initial_position: expected [x, y, z] in m, got {position}")
             self.sim = Simulator(
                 self.vehicle,
                 backend=make_backend(kind, self.vehicle, dt=1.0 / physics_rate, gui=bool(p("gui").value)),
@@ -85,120 +73,157 @@ class SimNode(Node):
                 initial_rotor_speed=self._initial_speed(),
                 noise=self._noise(),
             )
+            self.detector = EventDetector(self.vehicle, limits=self.settings.limits)
         except SimError as exc:
             raise ConfigError(str(exc)) from None
+        self.wait_for_subscribers = int(p("wait_for_subscribers").value)
+        self.duration_ns = round(duration * 1e9)
         self.sensor_period = 1.0 / sensor_rate
         self.names = self.vehicle.rotor_names
         self.command = self.sim.frame.motor_speeds.copy()  # hold the initial speeds until told otherwise
         self.answered_ns = -1
+        self.newest_command_ns = -1  # free-running: the newest stamp applied, to refuse older ones
+        self.controller_lost = False  # latched once on_timeout is hold or motors_off
         self._deadline: float | None = None  # wall time of the next free-running step
+        self._wait: Callable[[Executor, SensorFrame], None] = (
+            self._wait_for_answer if self.lockstep else self._wait_paced
+        )
         self.log = RateLimitedLog(self)
         self.cost = {"wait": 0.0, "physics": 0.0, "publish": 0.0, "steps": 0.0}
-        self.published = {t.name: 0 for t in (contract.CLOCK, contract.IMU_RAW, contract.ODOM, contract.MOTOR_SPEEDS)}
+        self.published: dict[str, int] = {}
 
-        self.clock_pub = self.create_publisher(
-            contract.CLOCK.msg_type, contract.CLOCK.name, contract.CLOCK.publisher_qos
-        )
-        self.imu_pub = self.create_publisher(
-            contract.IMU_RAW.msg_type, contract.IMU_RAW.name, contract.IMU_RAW.publisher_qos
-        )
-        self.odom_pub = self.create_publisher(contract.ODOM.msg_type, contract.ODOM.name, contract.ODOM.publisher_qos)
-        self.speeds_pub = self.create_publisher(
-            contract.MOTOR_SPEEDS.msg_type, contract.MOTOR_SPEEDS.name, contract.MOTOR_SPEEDS.publisher_qos
-        )
+        self.imu_pub = self._publisher(contract.IMU_RAW)
+        self.clock_pub = self._publisher(contract.CLOCK)
+        self.odom_pub = self._publisher(contract.ODOM)
+        self.speeds_pub = self._publisher(contract.MOTOR_SPEEDS)
+        self.events_pub = self._publisher(contract.EVENTS)
         self.create_subscription(
             contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, self._on_command, contract.MOTOR_COMMAND.qos
         )
-        mode = "lockstep" if self.lockstep else f"free-running at {self.real_time_factor}x"
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        mode = "lockstep" if self.lockstep else f"free-running at {self.settings.real_time_factor}x"
         self.get_logger().info(
-            f"{self.vehicle.name} at {position} m, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}"
+            f"{self.vehicle.name} at {position} m, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}, "
+            f"on_timeout={self.settings.on_timeout.value}"
         )
 
-    def _positive(self, name: str) -> float:
-        value = float(self.get_parameter(name).value)
-        if not value > 0.0:
-            raise ConfigError(f"{name} must be > 0, got {value}")
-        return value
+    def _publisher(self, topic: contract.Topic) -> Publisher:
+        self.published[topic.name] = 0
+        return self.create_publisher(topic.msg_type, topic.name, topic.publisher_qos)
 
     def _initial_speed(self) -> float | None:
         speed = float(self.get_parameter("initial_rotor_speed").value)
         return None if speed < self.vehicle.min_speed else speed  # None: the motors idle
 
     def _noise(self) -> NoiseModel:
-        gyro = float(self.get_parameter("gyro_noise_std").value)
-        accel = float(self.get_parameter("accel_noise_std").value)
-        if gyro < 0.0 or accel < 0.0:
-            raise ConfigError(f"gyro_noise_std and accel_noise_std must be >= 0, got {gyro}, {accel}")
+        gyro = non_negative("gyro_noise_std", self.get_parameter("gyro_noise_std").value)
+        accel = non_negative("accel_noise_std", self.get_parameter("accel_noise_std").value)
         if gyro == 0.0 and accel == 0.0:
             return IdealNoise()
         rng = np.random.default_rng(int(self.get_parameter("seed").value))
         return WhiteNoise(gyro_std=gyro, accel_std=accel, rng=rng)
 
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """Live changes take effect at the next step; a refused one changes nothing."""
+        try:
+            settings = self.settings.with_changes({param.name: param.value for param in params})
+        except SimError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        if settings != self.settings:
+            self.settings = settings
+            self.detector.limits = settings.limits
+            self.get_logger().info(f"settings now {settings.values()}")
+        return SetParametersResult(successful=True)
+
     # -- commands -----------------------------------------------------------------
 
     def _on_command(self, msg: JointState) -> None:
         stamp_ns = conversions.stamp_to_ns(msg.header.stamp)
+        now_ns = self.sim.time_ns
+        if self.controller_lost:
+            self.log.warn("lost", f"command stamped {stamp_ns} ns ignored: the controller timed out earlier")
+            return
         try:
             _, speeds = conversions.read_speeds(msg, self.names)
         except MessageError as exc:
             # Rejected, last valid command held. In lockstep the answer still
             # counts, so a controller that misbehaves does not also stall the run.
-            self.log.warn(type(exc).__name__ + str(exc).split(",")[0], f"command rejected, holding the last: {exc}")
-            if stamp_ns == self.sim.time_ns:
+            self.log.warn(str(exc).split(",")[0], f"command rejected, holding the last: {exc}")
+            if stamp_ns == now_ns:
                 self.answered_ns = stamp_ns
             return
-        if self.lockstep and stamp_ns != self.sim.time_ns:
-            # An answer to a re-sent or earlier step: the step it answers is gone.
-            self.log.warn("stale", f"command stamped {stamp_ns} ns ignored at sim time {self.sim.time_ns} ns")
+        if stamp_ns > now_ns:
+            self.log.warn("future", f"command stamped {stamp_ns} ns is from the future (sim time {now_ns} ns): ignored")
             return
-        self.command = speeds
+        if self.lockstep and stamp_ns < now_ns:
+            # An answer to a re-sent or earlier step: the step it answers is gone.
+            self.log.warn("stale", f"command stamped {stamp_ns} ns ignored at sim time {now_ns} ns")
+            return
+        if not self.lockstep and stamp_ns < self.newest_command_ns:
+            self.log.warn("order", f"command stamped {stamp_ns} ns is older than one applied already: ignored")
+            return
+        if (speeds > self.vehicle.max_speed).any():
+            self.log.warn("clamped", f"command above max_speed {self.vehicle.max_speed:.1f} rad/s: clamped")
+        self.command = speeds  # the motor model clamps into [min_speed, max_speed]
+        self.newest_command_ns = stamp_ns
         self.answered_ns = stamp_ns
 
     # -- publishing ---------------------------------------------------------------
+
+    def _send(self, pub: Publisher, name: str, msg: Any) -> None:
+        pub.publish(msg)
+        self.published[name] += 1  # per message: an interrupt between two still counts right
 
     def publish(self, frame: SensorFrame) -> None:
         # Order matters for the step's latency: imu/data_raw feeds the longest
         # path (filter, then PID), /clock feeds the setpoint source, odom goes
         # straight to the PID; motor_speeds is read only by observers.
         t = frame.stamp_ns
-        imu = frame.imu
-        self.imu_pub.publish(
-            conversions.imu_msg(
-                stamp_ns=t, angular_velocity=imu.angular_velocity, linear_acceleration=imu.linear_acceleration
-            )
+        imu, odom = frame.imu, frame.odometry
+        imu_msg = conversions.imu_msg(
+            stamp_ns=t, angular_velocity=imu.angular_velocity, linear_acceleration=imu.linear_acceleration
         )
-        self.clock_pub.publish(conversions.clock_msg(t))
-        odom = frame.odometry
-        self.odom_pub.publish(
-            conversions.odometry_msg(
-                stamp_ns=t,
-                position=odom.position,
-                orientation=odom.orientation,
-                linear_velocity=odom.linear_velocity,
-                angular_velocity=odom.angular_velocity,
-            )
+        self._send(self.imu_pub, contract.IMU_RAW.name, imu_msg)
+        self._send(self.clock_pub, contract.CLOCK.name, conversions.clock_msg(t))
+        odom_msg = conversions.odometry_msg(
+            stamp_ns=t,
+            position=odom.position,
+            orientation=odom.orientation,
+            linear_velocity=odom.linear_velocity,
+            angular_velocity=odom.angular_velocity,
         )
-        self.speeds_pub.publish(conversions.speeds_msg(stamp_ns=t, names=self.names, speeds=frame.motor_speeds))
-        for name in self.published:
-            self.published[name] += 1
+        self._send(self.odom_pub, contract.ODOM.name, odom_msg)
+        speeds = conversions.speeds_msg(stamp_ns=t, names=self.names, speeds=frame.motor_speeds)
+        self._send(self.speeds_pub, contract.MOTOR_SPEEDS.name, speeds)
+
+    def publish_event(self, *, stamp_ns: int, name: str, message: str, values: Mapping[str, object]) -> None:
+        self.get_logger().error(message)
+        msg = event_msg(stamp_ns=stamp_ns, name=name, level=EventLevel.ERROR, message=message, values=values)
+        self._send(self.events_pub, contract.EVENTS.name, msg)
 
     # -- the loop -----------------------------------------------------------------
 
     def run(self, executor: Executor) -> None:
+        try:
+            self._run(executor)
+        finally:
+            # Also after a Ctrl-C or a failure: what a recorder should hold.
+            self.get_logger().info(f"published {self.published}")
+            self._report_cost()
+
+    def _run(self, executor: Executor) -> None:
         frame = self.sim.frame
         self.publish(frame)
         self._wait_for_subscribers(executor, frame)
-        wait = self._wait_for_answer if self.lockstep else self._wait_paced
         clock = time.perf_counter
         cost = self.cost
         while rclpy.ok():
             if self.duration_ns and frame.stamp_ns >= self.duration_ns:
-                self.get_logger().info(f"reached {frame.stamp_ns / 1e9:.3f} s of sim time, published {self.published}")
+                self.get_logger().info(f"reached {frame.stamp_ns / 1e9:.3f} s of sim time")
                 self._flush()
-                self._report_cost()
                 return
             t0 = clock()
-            wait(executor, frame)
+            self._wait(executor, frame)
             t1 = clock()
             frame = self.sim.step(self.command)
             t2 = clock()
@@ -208,12 +233,20 @@ class SimNode(Node):
             cost["physics"] += t2 - t1
             cost["publish"] += t3 - t2
             cost["steps"] += 1
+            for event in self.detector.update(frame.stamp_ns, self.sim.state):
+                self._on_vehicle_event(event)
+
+    def _on_vehicle_event(self, event: VehicleEvent) -> None:
+        self.publish_event(stamp_ns=event.stamp_ns, name=event.kind.value, message=event.message, values=event.values)
+        if event.kind in self.settings.end_on:
+            self._flush()
+            raise RunFailed(f"run ended by end_on: {event.message}", EXIT_VEHICLE_EVENT)
 
     def _flush(self, timeout: float = 10.0) -> None:
         """Stay until every reader acknowledged the last step: a writer that goes away
         takes its unacknowledged messages with it (measured: under load a recorder lost
         the final step of a run)."""
-        for pub in (self.imu_pub, self.clock_pub, self.odom_pub, self.speeds_pub):
+        for pub in (self.imu_pub, self.clock_pub, self.odom_pub, self.speeds_pub, self.events_pub):
             if not pub.wait_for_all_acked(Duration(seconds=timeout)):
                 self.get_logger().warning(f"{pub.topic_name}: not every reader acknowledged within {timeout:g} s")
 
@@ -225,58 +258,64 @@ class SimNode(Node):
 
     def _wait_for_subscribers(self, executor: Executor, frame: SensorFrame) -> None:
         """Hold t = 0 until the observers (a recorder, a monitor) are matched, so they miss nothing."""
-        self._hold(
-            executor,
-            frame,
-            done=lambda: self.odom_pub.get_subscription_count() >= self.wait_for_subscribers,
-            timeout_message=lambda: (
-                f"only {self.odom_pub.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
-                f"of {contract.ODOM.name} appeared within {self.timeout:g} s"
-            ),
-            poll=0.02,
+        done = self._hold(
+            executor, frame, done=lambda: self.odom_pub.get_subscription_count() >= self.wait_for_subscribers
         )
+        if not done:
+            raise RunFailed(
+                f"only {self.odom_pub.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
+                f"of {contract.ODOM.name} appeared within {self.settings.lockstep_timeout:g} s",
+                EXIT_LOCKSTEP_TIMEOUT,
+            )
 
     def _wait_for_answer(self, executor: Executor, frame: SensorFrame) -> None:
-        self._hold(
-            executor,
-            frame,
-            done=lambda: self.answered_ns == frame.stamp_ns,
-            timeout_message=lambda: (
-                f"lockstep: no {contract.MOTOR_COMMAND.name} stamped {frame.stamp_ns / 1e9:.3f} s "
-                f"within {self.timeout:g} s wall time; is a controller running on this ROS_DOMAIN_ID?"
-            ),
-            poll=self.resend_period,
+        if self._hold(executor, frame, done=lambda: self.answered_ns == frame.stamp_ns):
+            return
+        policy = self.settings.on_timeout
+        message = (
+            f"lockstep: no {contract.MOTOR_COMMAND.name} stamped {frame.stamp_ns / 1e9:.3f} s within "
+            f"{self.settings.lockstep_timeout:g} s wall time; is a controller running on this ROS_DOMAIN_ID? "
+            f"on_timeout={policy.value}"
         )
+        self.publish_event(
+            stamp_ns=frame.stamp_ns,
+            name=contract.EVENT_CONTROLLER_TIMEOUT,
+            message=message,
+            values={"timeout": self.settings.lockstep_timeout, "policy": policy.value},
+        )
+        if policy is TimeoutPolicy.STOP:
+            self._flush()
+            raise RunFailed(message, EXIT_LOCKSTEP_TIMEOUT)
+        # The controller is declared lost for the rest of the run: the world goes
+        # on at real_time_factor with the fallback command, so the user sees what
+        # the vehicle does without it.
+        self.controller_lost = True
+        if policy is TimeoutPolicy.MOTORS_OFF:
+            self.command = np.full(len(self.names), self.vehicle.min_speed)
+        self._wait = self._wait_paced
 
-    def _hold(
-        self,
-        executor: Executor,
-        frame: SensorFrame,
-        *,
-        done: Callable[[], bool],
-        timeout_message: Callable[[], str],
-        poll: float,
-    ) -> None:
-        """Spin until ``done()``, re-sending ``frame`` every resend_period; give up after lockstep_timeout."""
+    def _hold(self, executor: Executor, frame: SensorFrame, *, done: Callable[[], bool]) -> bool:
+        """Spin until ``done()``, re-sending ``frame`` every resend_period; False after lockstep_timeout."""
         start = last_sent = time.monotonic()
         while not done():
-            executor.spin_once(timeout_sec=poll)
+            executor.spin_once(timeout_sec=min(0.02, self.settings.resend_period))
             if not rclpy.ok():
-                return
+                return True
             now = time.monotonic()
-            if now - start > self.timeout:
-                raise RunFailed(timeout_message(), EXIT_LOCKSTEP_TIMEOUT)
-            if now - last_sent >= self.resend_period:
+            if now - start > self.settings.lockstep_timeout:
+                return False
+            if now - last_sent >= self.settings.resend_period:
                 # Whoever joined late (or whose discovery was not done) missed
                 # this step: send it again with the same stamp.
                 self.publish(frame)
                 last_sent = now
+        return True
 
     def _wait_paced(self, executor: Executor, frame: SensorFrame) -> None:
         """Free-running: hold each step until its wall deadline, taking commands as they come."""
         if self._deadline is None:
             self._deadline = time.monotonic()
-        self._deadline += self.sensor_period / self.real_time_factor
+        self._deadline += self.sensor_period / self.settings.real_time_factor
         while rclpy.ok():
             remaining = self._deadline - time.monotonic()
             if remaining <= 0.0:
@@ -284,6 +323,14 @@ class SimNode(Node):
             executor.spin_once(timeout_sec=remaining)
         # Drain whatever arrived meanwhile, so the newest command is applied.
         executor.spin_once(timeout_sec=0.0)
+
+
+def _backend_kind(value: object) -> BackendKind:
+    try:
+        return BackendKind(str(value))
+    except ValueError:
+        allowed = ", ".join(k.value for k in BackendKind)
+        raise SimError(f"backend: unknown {value!r} (allowed: {allowed})") from None
 
 
 def main(args: list[str] | None = None) -> int:

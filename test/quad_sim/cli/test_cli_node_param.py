@@ -52,16 +52,24 @@ def test_param_list_and_dump(sim_env: dict[str, str]) -> None:
 
 
 def test_param_set(sim_env: dict[str, str]) -> None:
-    # sim_node declares real_time_factor as a double and has no set-parameters
-    # callback: a double is accepted (and stored, though the node read it once at
-    # start-up and keeps pacing at 1x); another type is refused by rclpy.
-    ok = quadsim("param", "set", "/sim_node", "real_time_factor", "2.0", env=sim_env)
+    # real_time_factor is live: a double is checked and taken, another type refused by rclpy.
+    ok = quadsim("param", "set", "/sim_node", "real_time_factor", "1.0", env=sim_env)
     assert (ok.code, ok.stdout) == (0, "Set parameter successful\n"), ok.stderr
-    assert quadsim("param", "get", "/sim_node", "real_time_factor", env=sim_env).stdout == "Double value is: 2.0\n"
+    assert quadsim("param", "get", "/sim_node", "real_time_factor", env=sim_env).stdout == "Double value is: 1.0\n"
     refused = quadsim("param", "set", "/sim_node", "real_time_factor", "fast", env=sim_env)
     assert refused.code == 1
     assert refused.stderr.startswith("Setting parameter failed: Wrong parameter type"), refused.stderr
     one_line_error(quadsim("param", "set", "/sim_node", "real_time_factor", "[2.0,", env=sim_env), r"not valid YAML")
+
+
+def test_param_set_refuses_with_the_simulators_reason(sim_env: dict[str, str]) -> None:
+    bad = quadsim("param", "set", "/sim_node", "crash_speed", "-1.0", env=sim_env)
+    assert (bad.code, bad.stderr) == (1, "Setting parameter failed: crash_speed must be > 0, got -1.0\n")
+    policy = quadsim("param", "set", "/sim_node", "on_timeout", "panic", env=sim_env)
+    assert policy.code == 1 and "unknown policy 'panic' (allowed: stop, hold, motors_off)" in policy.stderr
+    start_up = quadsim("param", "set", "/sim_node", "sensor_rate", "250.0", env=sim_env)
+    assert start_up.code == 1 and "read-only" in start_up.stderr, start_up.stderr
+    assert quadsim("param", "get", "/sim_node", "crash_speed", env=sim_env).stdout == "Double value is: 2.0\n"
 
 
 def test_unknown_node() -> None:
