@@ -122,7 +122,7 @@ def test_fly_records_every_message_published(tmp_path: Path) -> None:
     published = published_counts(tmp_path / "logs" / "sim_node.log")
     assert published["/odom"] >= 1001
     for topic, n in published.items():
-        assert counts[topic] == n, (topic, counts, published)  # lockstep: nothing lost, re-sends included
+        assert counts.get(topic, 0) == n, (topic, counts, published)  # lockstep: nothing lost, re-sends included
     for topic in ("/imu/data", "/setpoint", "/command/motor_speed"):
         assert len(stamps[topic]) >= 1000, topic  # every step answered (the last state may be unanswered)
     assert first_odom is not None and first_odom.pose.pose.position.z == 1.0

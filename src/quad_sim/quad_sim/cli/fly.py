@@ -8,6 +8,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
@@ -16,12 +17,22 @@ from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
 from quad_controller.scenario import Scenario, load_scenario
+from quad_msgs_bridge import contract
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.runtime import ExecutorKind, localhost_default, make_executor
+from quad_msgs_bridge.runtime import (
+    EXIT_LOCKSTEP_TIMEOUT,
+    EXIT_OK,
+    EXIT_VEHICLE_EVENT,
+    ExecutorKind,
+    localhost_default,
+    make_executor,
+)
 from quad_msgs_bridge.vehicle import load_vehicle
 
+from ..sim_settings import TimeoutPolicy
 from .bag.recorder import Recorder
+from .diagnose import Stall, find_stall
 from .errors import CliError
 from .graph import Graph, NodeSpec
 from .monitor import Monitor
@@ -55,6 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--params-file", default="", help="vehicle file (default: the Hummingbird)")
     parser.add_argument("--lockstep-timeout", type=float, default=20.0, help="wall seconds (default 20)")
+    parser.add_argument(
+        "--on-timeout",
+        choices=[p.value for p in TimeoutPolicy],
+        default=TimeoutPolicy.STOP.value,
+        help="when a controller does not answer within the lockstep timeout: stop the run (default), "
+        "hold its last command, or turn the motors to idle; the run then goes on free-running",
+    )
     parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
     parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -68,6 +86,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         **common,
         "lockstep": lockstep,
         "lockstep_timeout": float(args.lockstep_timeout),
+        "on_timeout": str(args.on_timeout),
         "real_time_factor": float(args.realtime or 1.0),
         "initial_position": [float(v) for v in scenario.initial_position],
         "initial_rotor_speed": float(scenario.initial_rotor_speed(vehicle) if vehicle else _default_speed(scenario)),
@@ -100,6 +119,24 @@ def _default_speed(scenario: Scenario) -> float:
     return scenario.initial_rotor_speed(load_vehicle(default_vehicle()))
 
 
+@dataclass
+class Outcome:
+    """How a run ended, for the exit code, the last lines and summary.json."""
+
+    interrupted: bool = False
+    failure: CliError | None = None
+    stall: Stall | None = None  # a controller_timeout: who stopped answering
+    reported: int = 0  # events printed so far
+
+    @property
+    def status(self) -> str:
+        if self.interrupted:
+            return "interrupted"
+        if self.failure is not None:
+            return self.failure.status
+        return "controller_timeout" if self.stall is not None else "ok"
+
+
 def fly(args: argparse.Namespace) -> int:
     try:
         scenario_path = resolve("scenarios", args.scenario)
@@ -111,6 +148,8 @@ def fly(args: argparse.Namespace) -> int:
         raise CliError(f"--duration must be > 0 s, got {duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
     specs = graph_specs(scenario, scenario_path, args, duration)  # loads a --params-file: fail before mkdir
+    if not args.no_record and (out / "bag").exists():
+        raise CliError(f"{out / 'bag'} exists already: a run never overwrites a bag; choose another --out")
     out.mkdir(parents=True, exist_ok=True)
 
     localhost_default()
@@ -130,32 +169,42 @@ def fly(args: argparse.Namespace) -> int:
     def received() -> int:
         return monitor.received + (recorder.message_count if recorder is not None else 0)
 
-    interrupted = False
-    failure: CliError | None = None
+    outcome = Outcome()
+    graph = Graph(specs, log_dir=out / "logs")
     started = time.monotonic()
     try:
-        with Graph(specs, log_dir=out / "logs") as graph:
+        with graph:
             _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
-            try:
-                _watch(graph, monitor, executor, duration, args, received)
-            except KeyboardInterrupt:
-                interrupted = True
-                _say("\ninterrupted: stopping every node", args, force=True)
-            except CliError as exc:
-                failure = exc
+            _watch(graph, monitor, executor, duration, args, received, outcome)
+    except KeyboardInterrupt:
+        # At any moment: starting, flying or stopping; the graph has stopped every node.
+        outcome.interrupted = True
+        _say("\ninterrupted: every node stopped", args, force=True)
+    except CliError as exc:
+        outcome.failure = exc
     finally:
+        try:
+            # The nodes flushed to us on their way out: take what is still in flight.
+            _drain(executor, received, quiet_for=0.3)
+        except KeyboardInterrupt:
+            outcome.interrupted = True
         if recorder is not None:
             recorder.close()
         executor.remove_node(monitor)
         monitor.destroy_node()
         rclpy.shutdown()
+    _report_events(monitor, args, outcome)
     data: dict[str, object] = {
         "scenario": scenario.name,
         "duration": duration,
         "lockstep": args.realtime is None,
+        "status": outcome.status,
         "startup_time": (monitor.first_wall - started) if monitor.first_wall else None,
-        "interrupted": interrupted,
-        "failure": str(failure) if failure else None,
+        "interrupted": outcome.interrupted,
+        "failure": str(outcome.failure) if outcome.failure else None,
+        "stall": outcome.stall.describe() if outcome.stall else None,
+        "events": [{"stamp": e.stamp_ns / 1e9, "name": e.name, "message": e.message} for e in monitor.events],
+        "node_exit_codes": graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
     }
     try:
@@ -172,9 +221,13 @@ def fly(args: argparse.Namespace) -> int:
         _print_summary(summary, out)
     if recorder is not None and not args.no_plot and "summary_error" not in data:
         _plot(out, args)
-    if failure is not None:
-        raise failure
-    return 130 if interrupted else 0
+    if outcome.interrupted:
+        return 130
+    if outcome.failure is not None:
+        raise outcome.failure
+    if outcome.stall is not None:
+        raise CliError(f"{outcome.stall.describe()}; the run went on with on_timeout={args.on_timeout}", 3)
+    return 0
 
 
 def _plot(out: Path, args: argparse.Namespace) -> None:
@@ -194,8 +247,9 @@ def _watch(
     duration: float,
     args: argparse.Namespace,
     received: Callable[[], int],
+    outcome: Outcome,
 ) -> None:
-    """Spin the monitor until the simulator ends its run; raise CliError when a node dies."""
+    """Spin the monitor until the simulator ends its run; raise CliError when a node dies or the run fails."""
     last_check = last_print = time.monotonic()
     sim = graph.get("sim_node")
     while True:
@@ -204,19 +258,60 @@ def _watch(
         if now - last_check < 0.1:
             continue
         last_check = now
-        if sim.process.poll() == 0:
+        _report_events(monitor, args, outcome)
+        code = sim.process.poll()
+        if code in (EXIT_OK, EXIT_LOCKSTEP_TIMEOUT, EXIT_VEHICLE_EVENT):
+            # The simulator ended the run itself and flushed: everything it sent is on its way.
             _drain(executor, received)
             _progress(monitor, duration, args, end="\n")
+            _report_events(monitor, args, outcome)
+        if code == EXIT_OK:
             return
+        if code == EXIT_LOCKSTEP_TIMEOUT:
+            stall = outcome.stall or _find_stall(monitor, None)
+            what = stall.describe() if stall else "the simulator timed out waiting"
+            message = f"{what}; the simulator stopped the run (on_timeout=stop)"
+            raise CliError(message, code, status="controller_timeout")
+        if code == EXIT_VEHICLE_EVENT:
+            last = monitor.events[-1] if monitor.events else None
+            status = last.name if last else "vehicle_event"
+            raise CliError(f"the run ended on {last.message if last else 'a vehicle event'}", code, status=status)
         dead = graph.exited()
         if dead:
             r = dead[0]
             raise CliError(
-                f"{r.spec.name} exited with code {r.process.returncode}; last lines of {r.log_path}:\n{r.tail()}", 1
+                f"{r.spec.name} exited with code {r.process.returncode}; last lines of {r.log_path}:\n{r.tail()}",
+                1,
+                status="node_died",
             )
         if now - last_print >= 0.5:
             last_print = now
             _progress(monitor, duration, args)
+
+
+def _report_events(monitor: Monitor, args: argparse.Namespace, outcome: Outcome) -> None:
+    """Print each new event once; a controller_timeout also names who stopped answering."""
+    for event in monitor.events[outcome.reported :]:
+        _say(f"\nevent at {event.stamp_ns / 1e9:.3f} s: {event.name}: {event.message}", args, force=True)
+        if event.name == contract.EVENT_CONTROLLER_TIMEOUT and outcome.stall is None:
+            outcome.stall = _find_stall(monitor, event.stamp_ns)
+            if outcome.stall is not None:
+                _say(f"  {outcome.stall.describe()}", args, force=True)
+    outcome.reported = len(monitor.events)
+
+
+def _find_stall(monitor: Monitor, sim_ns: int | None) -> Stall | None:
+    record = monitor.record
+    if sim_ns is None:
+        if not record.clock.stamps:
+            return None
+        sim_ns = record.clock.stamps[-1]
+    newest = {
+        contract.SETPOINT.name: record.setpoint.stamps,
+        contract.IMU.name: record.estimate.stamps,
+        contract.MOTOR_COMMAND.name: record.command.stamps,
+    }
+    return find_stall({topic: (stamps[-1] if stamps else None) for topic, stamps in newest.items()}, sim_ns)
 
 
 def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1.0) -> None:

@@ -1,7 +1,10 @@
 """Start, watch and stop the node processes of one run (our stand-in for ros2 launch).
 
 Each node runs as its own process in its own session, so a Ctrl-C reaches only
-this script, which then stops the nodes in order and by process id.
+this script, which then stops the nodes in order and by process id. Each node
+also gets this script's pid in QUADSIM_PARENT_PID and ends itself when that
+parent is gone (quad_msgs_bridge.runtime), so even a SIGKILL of this script
+leaves no orphans.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from quad_msgs_bridge.runtime import localhost_default
+from quad_msgs_bridge.runtime import PARENT_PID_VAR, localhost_default
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,7 @@ def graph_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     localhost_default(env)
     env.setdefault("PYTHONUNBUFFERED", "1")
     env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    env[PARENT_PID_VAR] = str(os.getpid())
     return env
 
 
@@ -106,8 +110,17 @@ class Graph:
     def get(self, name: str) -> Running:
         return next(r for r in self.running if r.spec.name == name)
 
+    def exit_codes(self) -> dict[str, int | None]:
+        """Each node's exit code (negative: the signal that ended it), None while it runs."""
+        return {r.spec.name: r.process.poll() for r in self.running}
+
     def stop(self, *, grace: float = 5.0) -> None:
-        """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; our own pids only."""
+        """SIGINT (the node shuts down cleanly), then SIGTERM, then SIGKILL; our own pids only.
+
+        A Ctrl-C while stopping skips to the next signal instead of leaving
+        processes behind; it is raised again once every process has ended.
+        """
+        interrupted = False
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             alive = [r for r in self.running if r.process.poll() is None]
             if not alive:
@@ -115,13 +128,20 @@ class Graph:
             for r in alive:
                 try:
                     r.process.send_signal(sig)
+                    # A stopped (SIGSTOP) process acts on nothing but SIGKILL until continued.
+                    r.process.send_signal(signal.SIGCONT)
                 except ProcessLookupError:
                     pass
             deadline = time.monotonic() + wait
-            for r in alive:
-                try:
-                    r.process.wait(timeout=max(0.0, deadline - time.monotonic()))
-                except subprocess.TimeoutExpired:
-                    pass
+            try:
+                for r in alive:
+                    try:
+                        r.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+                    except subprocess.TimeoutExpired:
+                        pass
+            except KeyboardInterrupt:
+                interrupted = True
         for r in self.running:
             r.log.close()
+        if interrupted:
+            raise KeyboardInterrupt

@@ -18,6 +18,8 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from quad_msgs_bridge import contract, conversions
+from quad_msgs_bridge.errors import MessageError
+from quad_msgs_bridge.events import EventReading, read_event
 
 
 @dataclass
@@ -59,6 +61,7 @@ class Record:
     command: Series = field(default_factory=Series)  # rad/s
     setpoint: Series = field(default_factory=Series)  # z, qx qy qz qw
     clock_raw: list[int] = field(default_factory=list)  # every /clock message, re-sends included
+    events: list[EventReading] = field(default_factory=list)  # sim/events, in arrival order
 
 
 class Monitor(Node):
@@ -77,6 +80,8 @@ class Monitor(Node):
         self.last_wall: float | None = None
         self._pending: list[tuple[Callable[[Any], None], Any, bytes]] = []
         self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.OBSERVER)
+        # Few and wanted at once (fly reports them as they come): decoded on arrival.
+        self.create_subscription(contract.EVENTS.msg_type, contract.EVENTS.name, self._on_event, contract.OBSERVER)
         for topic, handler in (
             (contract.ODOM, self._on_odom),
             (contract.IMU, self._on_estimate),
@@ -127,6 +132,16 @@ class Monitor(Node):
             self.first_wall = self.last_wall
         self._record.clock_raw.append(ns)
         self._record.clock.add(ns, [])
+
+    @property
+    def events(self) -> list[EventReading]:
+        return self._record.events
+
+    def _on_event(self, msg: object) -> None:
+        try:
+            self._record.events.append(read_event(msg))
+        except MessageError as exc:
+            self.get_logger().warning(f"{contract.EVENTS.name}: {exc}")
 
     def _on_odom(self, msg: object) -> None:
         # Raw fields, not read_odometry: a monitor must keep even a NaN it is shown.

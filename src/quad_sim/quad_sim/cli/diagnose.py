@@ -1,0 +1,61 @@
+"""Which node stopped answering, from the newest stamp each one published.
+
+Pure, so it is tested without a graph. In lockstep every node of the chain
+answers each sim step; when the run stalls, the culprit is the node that is
+behind the simulator while everything it reads is current: a stalled setpoint
+source also holds the PID back, and naming the PID would send the user to the
+wrong log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from quad_msgs_bridge import contract
+
+
+@dataclass(frozen=True)
+class Stage:
+    topic: str  # what this stage publishes once per step
+    node: str  # who publishes it in a quadsim fly graph
+    inputs: tuple[str, ...] = ()  # topics (of other stages) it waits for
+
+
+CHAIN: tuple[Stage, ...] = (
+    Stage(contract.SETPOINT.name, "setpoint_node"),
+    Stage(contract.IMU.name, "filter_node"),
+    Stage(contract.MOTOR_COMMAND.name, "pid_node", (contract.SETPOINT.name, contract.IMU.name)),
+)
+
+
+@dataclass(frozen=True)
+class Stall:
+    stage: Stage
+    last_ns: int | None  # newest stamp it published; None: nothing at all
+    sim_ns: int
+
+    def describe(self, node: str | None = None) -> str:
+        who = node or self.stage.node
+        last = "nothing" if self.last_ns is None else f"up to {self.last_ns / 1e9:.3f} s"
+        return (
+            f"{who} stopped answering: it published {self.stage.topic} {last}, "
+            f"the simulator waited at {self.sim_ns / 1e9:.3f} s"
+        )
+
+
+def find_stall(newest: Mapping[str, int | None], sim_ns: int, chain: Sequence[Stage] = CHAIN) -> Stall | None:
+    """The first stage behind sim time whose inputs are all current; None if none is behind.
+
+    ``newest`` maps each stage's topic to the newest stamp seen on it (None: none yet).
+    """
+
+    def is_behind(topic: str) -> bool:
+        stamp = newest.get(topic)
+        return stamp is None or stamp < sim_ns
+
+    behind = {s.topic for s in chain if is_behind(s.topic)}
+    for stage in chain:
+        if stage.topic in behind and not (set(stage.inputs) & behind):
+            return Stall(stage, newest.get(stage.topic), sim_ns)
+    return None

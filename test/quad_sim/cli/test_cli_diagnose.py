@@ -1,0 +1,37 @@
+"""Who stopped answering: the first stage behind sim time whose inputs are current."""
+
+from __future__ import annotations
+
+from quad_sim.cli.diagnose import find_stall
+
+SIM = 2_000_000_000
+
+
+def stamps(setpoint: int | None, imu: int | None, command: int | None) -> dict[str, int | None]:
+    return {"setpoint": setpoint, "imu/data": imu, "command/motor_speed": command}
+
+
+def test_nobody_behind() -> None:
+    assert find_stall(stamps(SIM, SIM, SIM), SIM) is None
+
+
+def test_the_pid_behind_its_current_inputs() -> None:
+    stall = find_stall(stamps(SIM, SIM, SIM - 2_000_000), SIM)
+    assert stall is not None and stall.stage.node == "pid_node"
+    assert stall.describe() == (
+        "pid_node stopped answering: it published command/motor_speed up to 1.998 s, the simulator waited at 2.000 s"
+    )
+
+
+def test_a_stalled_input_is_named_not_the_stage_waiting_for_it() -> None:
+    stall = find_stall(stamps(SIM - 2_000_000, SIM, SIM - 2_000_000), SIM)
+    assert stall is not None and stall.stage.node == "setpoint_node"
+    stall = find_stall(stamps(SIM, SIM - 4_000_000, SIM - 2_000_000), SIM)
+    assert stall is not None and stall.stage.node == "filter_node"
+
+
+def test_a_node_that_never_published() -> None:
+    stall = find_stall(stamps(SIM, SIM, None), SIM)
+    assert stall is not None and stall.stage.node == "pid_node"
+    assert "published command/motor_speed nothing" in stall.describe()
+    assert stall.describe("my_controller").startswith("my_controller stopped answering")
