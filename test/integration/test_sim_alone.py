@@ -165,3 +165,81 @@ def test_malformed_params_file_names_the_bad_key(procs: list, sim_log: Path, tmp
     log = sim_log.read_text()
     assert f"{bad}: unknown key 'arm_lenght'" in log
     assert "Traceback" not in log
+
+
+class EventListener(Node):
+    """Reads sim/events as any diagnostics client would; also an odom reader for wait_for_subscribers."""
+
+    def __init__(self, context: Context) -> None:
+        super().__init__("test_event_listener", context=context)
+        self.events: list[object] = []
+        self.create_subscription(contract.EVENTS.msg_type, contract.EVENTS.name, self.events.append, contract.OBSERVER)
+        self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, lambda m: None, contract.ODOM.qos)
+
+
+def test_motors_off_without_a_controller_falls_and_crashes(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    from quad_msgs_bridge.events import read_event
+
+    listener = ros.add(EventListener)
+    params = (*HOVER[:2], "lockstep_timeout:=1.0", "on_timeout:=motors_off", "wait_for_subscribers:=1")
+    procs.append(sim := start_sim(sim_log, *params))
+    wait_for(lambda: sim.poll() is not None, timeout=120, what="the simulator to end the run")
+    assert sim.returncode == 4, sim_log.read_text()
+    wait_for(lambda: len(listener.events) >= 2, timeout=30, what="both events")  # type: ignore[attr-defined]
+    timeout, crash = (read_event(m) for m in listener.events)  # type: ignore[attr-defined, arg-type]
+    assert (timeout.name, crash.name) == ("controller_timeout", "crash")
+    assert timeout.stamp_ns == 0 and timeout.values["policy"] == "motors_off"
+    # Free fall from 1 m (box bottom 0.97 m) at a = g - idle thrust / m: sqrt(2 h / a) = 0.45 s, v = 4.3 m/s.
+    assert 0.40e9 < crash.stamp_ns < 0.50e9, crash
+    assert 4.0 < float(crash.values["speed"]) < 4.6, crash
+    assert "run ended by end_on: crash at" in sim_log.read_text()
+
+
+def test_end_on_none_lets_the_run_go_on_after_a_crash(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    ros.add(EventListener)
+    params = (
+        *HOVER[:2],
+        "lockstep_timeout:=1.0",
+        "on_timeout:=motors_off",
+        "end_on:=none",
+        "duration:=1.0",
+        "wait_for_subscribers:=1",
+    )
+    procs.append(sim := start_sim(sim_log, *params))
+    wait_for(lambda: sim.poll() is not None, timeout=120, what="the simulator to reach 1 s")
+    log = sim_log.read_text()
+    assert sim.returncode == 0, log
+    assert "crash at" in log and "reached 1.000 s" in log
+
+
+def test_a_flood_of_commands_does_not_stop_the_simulator(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    """20,000 commands as fast as one process can send them, into a free-running simulator."""
+    clock: list[int] = []
+
+    class Flood(Node):
+        def __init__(self, context: Context) -> None:
+            super().__init__("test_flood", context=context)
+            self.pub = self.create_publisher(
+                contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, contract.MOTOR_COMMAND.qos
+            )
+            self.create_subscription(
+                contract.CLOCK.msg_type,
+                contract.CLOCK.name,
+                lambda m: clock.append(conversions.stamp_to_ns(m.clock)),
+                contract.OBSERVER,
+            )
+
+    flood = ros.add(Flood)
+    params = ("lockstep:=false", *HOVER[:2], "duration:=3.0")
+    procs.append(sim := start_sim(sim_log, *params))
+    wait_for(lambda: len(clock) > 50, timeout=60, what="the simulator to run")
+    msg = conversions.speeds_msg(stamp_ns=0, names=VEHICLE.rotor_names, speeds=[VEHICLE.hover_speed] * 4)
+    bad = conversions.speeds_msg(stamp_ns=0, names=VEHICLE.rotor_names, speeds=[0.0] * 3)
+    for i in range(20_000):
+        flood.pub.publish(bad if i % 2 else msg)  # type: ignore[attr-defined]
+    wait_for(lambda: sim.poll() is not None, timeout=120, what="the simulator to reach 3 s")
+    log = sim_log.read_text()
+    assert sim.returncode == 0, log
+    assert clock[-1] == 3_000_000_000 and len(set(clock)) == 1501
+    rejected = [line for line in log.splitlines() if "command rejected" in line]
+    assert 1 <= len(rejected) <= 10, rejected  # rate-limited: at most one line per wall second
