@@ -225,7 +225,11 @@ class SimNode(Node):
             t0 = clock()
             self._wait(executor, frame)
             t1 = clock()
-            frame = self.sim.step(self.command)
+            try:
+                frame = self.sim.step(self.command)
+            except SimError as exc:
+                # A diverged state: end the run with the reason rather than publish NaN.
+                raise RunFailed(f"simulation stopped at {frame.stamp_ns / 1e9:.3f} s: {exc}") from None
             t2 = clock()
             self.publish(frame)
             t3 = clock()
