@@ -127,7 +127,8 @@ def test_fly_records_every_message_published(tmp_path: Path) -> None:
         assert len(stamps[topic]) >= 1000, topic  # every step answered (the last state may be unanswered)
     assert first_odom is not None and first_odom.pose.pose.position.z == 1.0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["bag"]["counts"] == counts
+    # The recorder also lists sim/events, subscribed with nothing on it in a run without faults.
+    assert {t: n for t, n in summary["bag"]["counts"].items() if n} == counts
     assert not list(tmp_path.glob("*.png"))  # --no-plot
 
 

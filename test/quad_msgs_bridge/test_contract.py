@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
@@ -20,6 +21,7 @@ EXPECTED = {
     "motor_speeds": JointState,
     "command/motor_speed": JointState,
     "setpoint": PoseStamped,
+    "sim/events": DiagnosticArray,
 }
 
 

@@ -74,7 +74,7 @@ SETPOINT = Topic(
 )
 
 EVENTS = Topic(
-    "sim/events", DiagnosticArray, OBSERVER, "run events (crash, flip, controller_timeout); one status, name = kind"
+    "sim/events", DiagnosticArray, RELIABLE, "run events (crash, flip, controller_timeout); one status, name = kind"
 )
 
 # The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).

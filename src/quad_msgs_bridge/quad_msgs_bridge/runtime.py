@@ -67,9 +67,13 @@ class RunFailed(BridgeError):
 
 
 class Runnable(Protocol):
-    """A node that drives its own loop (the simulator) instead of plain spinning."""
+    """A node that drives its own loop (the simulator) instead of plain spinning.
 
-    def run(self, executor: rclpy.executors.Executor) -> None: ...
+    It returns soon after ``stop`` is set (Ctrl-C), at a point of its choosing:
+    never in the middle of a step.
+    """
+
+    def run(self, executor: rclpy.executors.Executor, stop: threading.Event) -> None: ...
 
 
 class ExecutorKind(enum.Enum):
@@ -94,23 +98,32 @@ def make_executor(kind: ExecutorKind = ExecutorKind.EVENTS) -> rclpy.executors.E
     return EventsExecutor()
 
 
-def spin_until_shutdown(executor: rclpy.executors.Executor) -> None:
-    while rclpy.ok():
+def spin_until_stopped(executor: rclpy.executors.Executor, stop: threading.Event) -> None:
+    while rclpy.ok() and not stop.is_set():
         executor.spin_once(timeout_sec=0.1)
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin (or run) it, and always clean up; return an exit code.
 
-    Ctrl-C (SIGINT) arrives as KeyboardInterrupt rather than through rclpy's
-    handler, which would shut the context down at once: with the context still
-    up, the node waits for its readers to acknowledge what it published last, so
-    a recorder keeps every message up to the interrupt.
+    Ctrl-C (SIGINT) sets a flag that the loop checks between steps, instead of
+    rclpy's handler, which would shut the context down at once, or Python's
+    KeyboardInterrupt, which can land between a publish and its bookkeeping.
+    With the context still up, the node then waits for its readers to
+    acknowledge what it published last, so a recorder keeps every message up to
+    the interrupt. A second Ctrl-C leaves at once.
     """
     localhost_default()
+    stop = threading.Event()
+
+    def on_sigint(signum: int, frame: object) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
     # Also when started with SIGINT ignored (as a shell does for a background job):
     # quadsim fly stops its nodes with SIGINT.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, on_sigint)
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     watch_parent()
     node: Node | None = None
@@ -122,9 +135,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         executor.add_node(node)
         run = getattr(node, "run", None)
         if callable(run):
-            run(executor)
+            run(executor, stop)
         else:
-            spin_until_shutdown(executor)
+            spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RunFailed as exc:

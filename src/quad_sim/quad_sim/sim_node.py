@@ -8,6 +8,7 @@ owns the lockstep protocol of DESIGN.md sec. 5 and applies the timeout policy.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -77,6 +78,8 @@ class SimNode(Node):
         except SimError as exc:
             raise ConfigError(str(exc)) from None
         self.wait_for_subscribers = int(p("wait_for_subscribers").value)
+        # Its own bound: discovery on a loaded machine may take longer than a step may.
+        self.startup_timeout = positive("startup_timeout", p("startup_timeout").value)
         self.duration_ns = round(duration * 1e9)
         self.sensor_period = 1.0 / sensor_rate
         self.names = self.vehicle.rotor_names
@@ -85,6 +88,7 @@ class SimNode(Node):
         self.newest_command_ns = -1  # free-running: the newest stamp applied, to refuse older ones
         self.controller_lost = False  # latched once on_timeout is hold or motors_off
         self._deadline: float | None = None  # wall time of the next free-running step
+        self._stop = threading.Event()  # set by run_node on Ctrl-C
         self._wait: Callable[[Executor, SensorFrame], None] = (
             self._wait_for_answer if self.lockstep else self._wait_paced
         )
@@ -203,7 +207,8 @@ class SimNode(Node):
 
     # -- the loop -----------------------------------------------------------------
 
-    def run(self, executor: Executor) -> None:
+    def run(self, executor: Executor, stop: threading.Event | None = None) -> None:
+        self._stop = stop or threading.Event()
         try:
             self._run(executor)
         finally:
@@ -211,13 +216,16 @@ class SimNode(Node):
             self.get_logger().info(f"published {self.published}")
             self._report_cost()
 
+    def _running(self) -> bool:
+        return rclpy.ok() and not self._stop.is_set()
+
     def _run(self, executor: Executor) -> None:
         frame = self.sim.frame
         self.publish(frame)
         self._wait_for_subscribers(executor, frame)
         clock = time.perf_counter
         cost = self.cost
-        while rclpy.ok():
+        while self._running():
             if self.duration_ns and frame.stamp_ns >= self.duration_ns:
                 self.get_logger().info(f"reached {frame.stamp_ns / 1e9:.3f} s of sim time")
                 self._flush()
@@ -263,12 +271,15 @@ class SimNode(Node):
     def _wait_for_subscribers(self, executor: Executor, frame: SensorFrame) -> None:
         """Hold t = 0 until the observers (a recorder, a monitor) are matched, so they miss nothing."""
         done = self._hold(
-            executor, frame, done=lambda: self.odom_pub.get_subscription_count() >= self.wait_for_subscribers
+            executor,
+            frame,
+            done=lambda: self.odom_pub.get_subscription_count() >= self.wait_for_subscribers,
+            timeout=self.startup_timeout,
         )
         if not done:
             raise RunFailed(
                 f"only {self.odom_pub.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
-                f"of {contract.ODOM.name} appeared within {self.settings.lockstep_timeout:g} s",
+                f"of {contract.ODOM.name} appeared within {self.startup_timeout:g} s",
                 EXIT_LOCKSTEP_TIMEOUT,
             )
 
@@ -298,15 +309,18 @@ class SimNode(Node):
             self.command = np.full(len(self.names), self.vehicle.min_speed)
         self._wait = self._wait_paced
 
-    def _hold(self, executor: Executor, frame: SensorFrame, *, done: Callable[[], bool]) -> bool:
-        """Spin until ``done()``, re-sending ``frame`` every resend_period; False after lockstep_timeout."""
+    def _hold(
+        self, executor: Executor, frame: SensorFrame, *, done: Callable[[], bool], timeout: float | None = None
+    ) -> bool:
+        """Spin until ``done()``, re-sending ``frame`` every resend_period; False after ``timeout``
+        (default lockstep_timeout) wall seconds."""
         start = last_sent = time.monotonic()
         while not done():
             executor.spin_once(timeout_sec=min(0.02, self.settings.resend_period))
-            if not rclpy.ok():
+            if not self._running():
                 return True
             now = time.monotonic()
-            if now - start > self.settings.lockstep_timeout:
+            if now - start > (self.settings.lockstep_timeout if timeout is None else timeout):
                 return False
             if now - last_sent >= self.settings.resend_period:
                 # Whoever joined late (or whose discovery was not done) missed
@@ -320,7 +334,7 @@ class SimNode(Node):
         if self._deadline is None:
             self._deadline = time.monotonic()
         self._deadline += self.sensor_period / self.settings.real_time_factor
-        while rclpy.ok():
+        while self._running():
             remaining = self._deadline - time.monotonic()
             if remaining <= 0.0:
                 break

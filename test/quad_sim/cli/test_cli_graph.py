@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from quad_msgs_bridge.paths import config_dir
-from quad_msgs_bridge.runtime import DISCOVERY_VAR, PROFILES_VAR
+from quad_msgs_bridge.runtime import DISCOVERY_VAR, PARENT_PID_VAR, PROFILES_VAR
 from quad_sim.cli.graph import Graph, NodeSpec, graph_env, node_command, ros_value
 
 # A stand-in node: says it is ready (after setting up its signals), then sleeps until told to stop.
@@ -104,6 +104,7 @@ def test_graph_env() -> None:
         PROFILES_VAR: str(config_dir() / "dds" / "fastdds.xml"),
         "PYTHONUNBUFFERED": "1",
         "RCUTILS_COLORIZED_OUTPUT": "0",
+        PARENT_PID_VAR: str(os.getpid()),  # the nodes end themselves when this process is gone
     }
     assert graph_env({DISCOVERY_VAR: "SUBNET", "PYTHONUNBUFFERED": "0"})[DISCOVERY_VAR] == "SUBNET"
     assert graph_env({"PYTHONUNBUFFERED": "0"})["PYTHONUNBUFFERED"] == "0"

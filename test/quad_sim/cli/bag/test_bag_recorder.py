@@ -188,7 +188,7 @@ def test_records_a_lockstep_run(ros: RosHarness, tmp_path: Path) -> None:
         recorder.close()
     back = read_mcap(bag / "run.mcap", decode=["/odom"])
     for topic, n in published.items():
-        assert back.counts[topic] == n, (topic, back.counts, published)
+        assert back.counts.get(topic, 0) == n, (topic, back.counts, published)
     stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in back.decoded["/odom"]}
     assert len(stamps) == 501  # 1 s at 500 Hz, plus t = 0; the rest are start-up re-sends of a step
     assert back.counts["/odom"] - 501 == back.counts["/clock"] - 501  # re-sends repeat every topic of the step
