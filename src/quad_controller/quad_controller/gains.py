@@ -8,6 +8,7 @@ listed here, because only the controller uses them.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -86,10 +87,11 @@ def _keys(node: Any, allowed: tuple[str, ...], where: str, *, required: tuple[st
 def _scalar(node: Any, units: dict[str, float], where: str) -> float:
     if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
         raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
-    if node["unit"] not in units:
+    if not isinstance(node["unit"], str) or node["unit"] not in units:  # a list or mapping is not hashable
         raise ConfigError(f"{where}: unit {node['unit']!r} not allowed here (allowed: {', '.join(units)})")
     value = node["value"]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    # abs(value) <= max: not NaN or +-inf, nor an int beyond the float range (math.isfinite overflows on it).
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= sys.float_info.max:
         raise ConfigError(f"{where}: expected a finite number, got {value!r}")
     return float(value) * units[node["unit"]]
 

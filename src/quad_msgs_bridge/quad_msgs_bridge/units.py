@@ -7,6 +7,7 @@ only this module knows the conversion factors.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -48,16 +49,23 @@ def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
     factor = units[unit]
     value = node["value"]
     if isinstance(value, list):
-        return [_number(v, where=where) * factor for v in value]
-    return _number(value, where=where) * factor
+        return [_si(v, factor, unit, where=where) for v in value]
+    return _si(value, factor, unit, where=where)
 
 
 def _number(value: Any, *, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
+    if not abs(value) <= sys.float_info.max:  # NaN, +-inf, or an int beyond the float range
         raise ConfigError(f"{where}: expected a finite number, got {value!r}")
     return float(value)
+
+
+def _si(value: Any, factor: float, unit: str, *, where: str) -> float:
+    si = _number(value, where=where) * factor
+    if not math.isfinite(si):  # e.g. 1e307 N/RPM^2
+        raise ConfigError(f"{where}: {value!r} {unit} is out of range (not a finite number in SI units)")
+    return si
 
 
 def read_yaml(path: str | Path, kind: str) -> Any:
@@ -76,3 +84,9 @@ def read_yaml(path: str | Path, kind: str) -> Any:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: invalid YAML (nested too deeply)") from None
+    except (ValueError, LookupError, AttributeError) as exc:
+        # PyYAML's constructors let these through for scalars they cannot build:
+        # 2020-13-01, !!float abc, !!int '', !!bool abc, !!timestamp abc, an int of 5000 digits.
+        raise ConfigError(f"{path}: invalid YAML (cannot construct a value: {type(exc).__name__}: {exc})") from None

@@ -126,22 +126,26 @@ def load_vehicle(path: str | Path) -> VehicleParams:
 def vehicle_from_mapping(data: Any, *, source: str = "<memory>") -> VehicleParams:
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: expected a mapping at the top level")
-    unknown = sorted(set(data) - _TOP_KEYS)
+    unknown = sorted(str(k) for k in set(data) - _TOP_KEYS)
     if unknown:
         raise ConfigError(f"{source}: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
     missing = sorted(_TOP_KEYS - set(data))
     if missing:
         raise ConfigError(f"{source}: missing key {missing[0]!r}")
 
-    def q(key: str, dim: str, node: Any = None) -> float:
-        value = quantity(data[key] if node is None else node, dim, where=f"{source}: {key}")
+    def single(key: str, dim: str, node: Any) -> float:
+        value = quantity(node, dim, where=f"{source}: {key}")
         if isinstance(value, list):
             raise ConfigError(f"{source}: {key}: expected a single number")
         return value
 
+    def q(key: str, dim: str) -> float:
+        return single(key, dim, data[key])
+
     def q_sub(key: str, sub_key: str, node: Mapping[str, Any], dim: str) -> float:
         # The parts of inertia, thrust_limits and motor_time_constant are single numbers too.
-        return q(f"{key}.{sub_key}", dim, node[sub_key])
+        # The node is passed on as it is: ``xx: null`` is a bad inertia.xx, not a key to look up.
+        return single(f"{key}.{sub_key}", dim, node[sub_key])
 
     def sub(key: str, names: tuple[str, ...]) -> Mapping[str, Any]:
         node = data[key]
@@ -227,6 +231,11 @@ def validate(p: VehicleParams) -> None:
     if p.max_thrust * len(p.rotors) <= p.weight:
         raise ConfigError(
             f"{s}: thrust_limits.max: {len(p.rotors)} x {p.max_thrust} N cannot lift the weight {p.weight:.3f} N"
+        )
+    if not math.isfinite(p.max_speed):  # a subnormal cT: the speed limits would be inf
+        raise ConfigError(
+            f"{s}: thrust_coefficient {p.thrust_coefficient} N/(rad/s)^2 is too small for "
+            f"thrust_limits.max {p.max_thrust} N: the rotor speed limit would be infinite"
         )
     positive("motor_time_constant.up", p.motor_time_constant_up)
     positive("motor_time_constant.down", p.motor_time_constant_down)
