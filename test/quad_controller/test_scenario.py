@@ -130,3 +130,25 @@ def test_invalid_yaml_and_missing_file(tmp_path: Path) -> None:
 def test_bad_time(t: float) -> None:
     with pytest.raises(ControllerError, match="scenario time must be a finite number >= 0"):
         load_scenario(scenario_path("paper")).setpoint_at(t)
+
+
+def test_end_on_defaults_to_crash_and_flip() -> None:
+    assert load_scenario(scenario_path("paper")).end_on == ("crash", "flip")
+
+
+@pytest.mark.parametrize(("value", "expected"), [([], ()), (["flip"], ("flip",)), (["crash", "crash"], ("crash",))])
+def test_end_on_is_read(tmp_path: Path, good: dict, value: list[str], expected: tuple[str, ...]) -> None:
+    assert load_scenario(write(tmp_path, {**good, "end_on": value})).end_on == expected
+
+
+@pytest.mark.parametrize(
+    ("value", "match"),
+    [
+        (["crash", "landing"], r"scn.yaml: end_on: unknown event 'landing' \(allowed: crash, flip\)"),
+        ("crash", r"scn.yaml: end_on: expected a list of event names, e.g. \[crash, flip\], got 'crash'"),
+        ([1], r"scn.yaml: end_on: expected a list of event names"),
+    ],
+)
+def test_a_bad_end_on_names_the_key(tmp_path: Path, good: dict, value: object, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(write(tmp_path, {**good, "end_on": value}))

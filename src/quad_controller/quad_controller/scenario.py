@@ -15,6 +15,7 @@ File format (config/scenarios/*.yaml), quantities as in the vehicle file::
         - {from: {value: 1.0, unit: s}, value: {value: 10.0, unit: deg}}
       pitch: [...]
       yaw: [...]
+    end_on: [crash, flip]         # optional: the events that end the run (default both; [] for none)
 
 A segment holds its value from its ``from`` time until the next segment's; the first
 segment starts at 0 s and the times strictly increase.
@@ -28,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from quad_msgs_bridge import contract
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import quantity, read_yaml
@@ -39,6 +41,7 @@ from .errors import ControllerError
 CHANNELS: dict[str, str] = {"altitude": "length", "roll": "angle", "pitch": "angle", "yaw": "angle"}
 _TOP_KEYS = ("name", "initial_state", "duration", "setpoints")
 _ROTOR_SPEED_WORDS = ("hover", "idle")
+_END_EVENTS = (contract.EVENT_CRASH, contract.EVENT_FLIP)
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,7 @@ class Scenario:
     roll: tuple[Segment, ...]
     pitch: tuple[Segment, ...]
     yaw: tuple[Segment, ...]
+    end_on: tuple[str, ...] = (contract.EVENT_CRASH, contract.EVENT_FLIP)
     source: str = field(default="<memory>", compare=False)
 
     def initial_rotor_speed(self, params: VehicleParams) -> float:
@@ -119,6 +123,10 @@ def _single(node: Any, dimension: str, where: str) -> float:
 
 
 def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
+    end_on: tuple[str, ...] = _END_EVENTS
+    if isinstance(data, Mapping) and "end_on" in data:  # the one optional key
+        end_on = _end_on(data["end_on"], f"{source}: end_on")
+        data = {k: v for k, v in data.items() if k != "end_on"}
     _keys(data, _TOP_KEYS, source)
     if not isinstance(data["name"], str) or not data["name"]:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {data['name']!r}")
@@ -155,9 +163,19 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
         initial_position=(position[0], position[1], position[2]),
         rotor_speed=rotor_speed,
         duration=duration,
+        end_on=end_on,
         source=source,
         **channels,
     )
+
+
+def _end_on(node: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(node, list) or not all(isinstance(e, str) for e in node):
+        raise ConfigError(f"{where}: expected a list of event names, e.g. [crash, flip], got {node!r}")
+    unknown = [e for e in node if e not in _END_EVENTS]
+    if unknown:
+        raise ConfigError(f"{where}: unknown event {unknown[0]!r} (allowed: {', '.join(_END_EVENTS)})")
+    return tuple(dict.fromkeys(node))
 
 
 def _segments(node: Any, dimension: str, where: str) -> tuple[Segment, ...]:

@@ -81,9 +81,12 @@ def test_run_keeps_the_remainder() -> None:
     [
         (["hover"], "invalid choice: 'hover'"),
         ([], "the following arguments are required: VERB"),
-        (["fly", "--duration", "abc"], "argument --duration: invalid float value: 'abc'"),
+        (["fly", "--duration", "abc"], "argument --duration: not a number: 'abc'"),
+        (["fly", "--duration", "nan"], "argument --duration: must be a finite number > 0, got nan"),
+        (["fly", "--lockstep-timeout", "inf"], "argument --lockstep-timeout: must be a finite number > 0, got inf"),
+        (["fly", "--gyro-noise", "-1"], "argument --gyro-noise: must be a finite number >= 0, got -1"),
         (["fly", "--seed", "1.5"], "argument --seed: invalid int value: '1.5'"),
-        (["fly", "--realtime", "fast"], "argument --realtime: invalid float value: 'fast'"),
+        (["fly", "--realtime", "fast"], "argument --realtime: not a number: 'fast'"),
         (["fly", "--attitude-source", "gps"], "argument --attitude-source: invalid choice: 'gps'"),
         (["fly", "--bogus"], "unrecognized arguments: --bogus"),
         (["run", "quad_sim"], "the following arguments are required: executable"),
@@ -134,9 +137,10 @@ def test_missing_scenario_file_path(capsys: pytest.CaptureFixture[str], no_ros: 
 
 @pytest.mark.parametrize("duration", ["0", "-1"])
 def test_non_positive_duration(duration: str, capsys: pytest.CaptureFixture[str], no_ros: Path) -> None:
-    assert main(["fly", "--duration", duration]) == 2
-    lines = _error_lines(capsys.readouterr().err)
-    assert lines == [f"quadsim fly: error: --duration must be > 0 s, got {float(duration)}"]
+    with pytest.raises(SystemExit) as exc:
+        main(["fly", "--duration", duration])
+    assert exc.value.code == 2
+    assert f"argument --duration: must be a finite number > 0, got {duration}" in capsys.readouterr().err
 
 
 def test_bad_vehicle_file_is_a_config_error_before_rclpy(capsys: pytest.CaptureFixture[str], no_ros: Path) -> None:

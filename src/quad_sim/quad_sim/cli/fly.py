@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -41,14 +42,37 @@ from .summary import Summary, summarize
 SENSOR_RATE = 500.0
 
 
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (NaN and inf would slip through float)."""
+    value = _number(text)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    value = _number(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="paper", help="name in config/scenarios/ or a path (default: paper)")
-    parser.add_argument("--duration", type=float, default=None, help="sim seconds (default: the scenario's)")
+    parser.add_argument("--duration", type=_positive_float, default=None, help="sim seconds (default: the scenario's)")
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<scenario>-<time>)")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet window (needs a display)")
     parser.add_argument(
         "--realtime",
-        type=float,
+        type=_positive_float,
         nargs="?",
         const=1.0,
         default=None,
@@ -56,8 +80,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="free-run at FACTOR x real time instead of lockstep (default factor 1)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    parser.add_argument("--gyro-noise", type=float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)")
-    parser.add_argument("--accel-noise", type=float, default=0.0, metavar="STD", help="white accel noise, m/s^2 (0)")
+    parser.add_argument(
+        "--gyro-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)"
+    )
+    parser.add_argument(
+        "--accel-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white accel noise, m/s^2 (0)"
+    )
     parser.add_argument(
         "--attitude-source",
         choices=("filter", "ground_truth"),
@@ -65,7 +93,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="what the PID closes the attitude loop on (default: filter, as in the paper)",
     )
     parser.add_argument("--params-file", default="", help="vehicle file (default: the Hummingbird)")
-    parser.add_argument("--lockstep-timeout", type=float, default=20.0, help="wall seconds (default 20)")
+    parser.add_argument("--lockstep-timeout", type=_positive_float, default=20.0, help="wall seconds (default 20)")
     parser.add_argument(
         "--on-timeout",
         choices=[p.value for p in TimeoutPolicy],
@@ -87,6 +115,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "lockstep": lockstep,
         "lockstep_timeout": float(args.lockstep_timeout),
         "on_timeout": str(args.on_timeout),
+        "end_on": ",".join(scenario.end_on) or "none",
         "real_time_factor": float(args.realtime or 1.0),
         "initial_position": [float(v) for v in scenario.initial_position],
         "initial_rotor_speed": float(scenario.initial_rotor_speed(vehicle) if vehicle else _default_speed(scenario)),
