@@ -7,6 +7,7 @@
   <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>quad_msgs_bridge</exec_depend>
+  <exec_depend>quad_controller</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

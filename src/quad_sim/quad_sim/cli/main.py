@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from quad_msgs_bridge.errors import BridgeError
 from quad_msgs_bridge.runtime import localhost_default
 
-from . import bag, fly, node, param, plot, render, run, topic
+from . import bag, fly, node, param, plot, render, run, topic, validate
 from .errors import CliError
 
 Verb = Callable[[argparse.Namespace], int]
@@ -21,6 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, module, text in (
         ("fly", fly, "fly a scenario over the node graph and write summary.json"),
         ("run", run, "run a package's executable, like ros2 run"),
+        ("validate", validate, "compare the PyBullet world with the RK4 reference model"),
     ):
         sub = verbs.add_parser(name, help=text, description=text)
         module.add_arguments(sub)
