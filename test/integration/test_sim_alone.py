@@ -243,3 +243,41 @@ def test_a_flood_of_commands_does_not_stop_the_simulator(ros: RosHarness, procs:
     assert clock[-1] == 3_000_000_000 and len(set(clock)) == 1501
     rejected = [line for line in log.splitlines() if "command rejected" in line]
     assert 1 <= len(rejected) <= 10, rejected  # rate-limited: at most one line per wall second
+
+
+def test_the_adis16448_suite_publishes_gps_and_pressure(ros: RosHarness, procs: list, sim_log: Path) -> None:
+    from quad_sim.barometer import isa_pressure
+    from quad_sim.sensor_config import load_sensors
+
+    suite = load_sensors("adis16448")
+    got: dict[str, list[object]] = {"gps/fix": [], "gps/vel": [], "air_pressure": []}
+
+    class Listener(Node):
+        def __init__(self, context: Context) -> None:
+            super().__init__("test_sensor_listener", context=context)
+            for topic in (contract.GPS_FIX, contract.GPS_VELOCITY, contract.AIR_PRESSURE):
+                self.create_subscription(topic.msg_type, topic.name, got[topic.name].append, contract.OBSERVER)
+            self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, lambda m: None, contract.ODOM.qos)
+
+    ros.add(Listener)
+    params = ("lockstep:=false", *HOVER[:2], "duration:=2.0", "sensors:=adis16448", "wait_for_subscribers:=1")
+    procs.append(sim := start_sim(sim_log, *params))
+    wait_for(lambda: sim.poll() is not None, timeout=120, what="the simulator to reach 2 s")
+    assert sim.returncode == 0, sim_log.read_text()
+    wait_for(lambda: len(got["air_pressure"]) >= 101, timeout=30, what="every pressure reading")
+    # 5 Hz GPS and 50 Hz barometer over [0, 2] s, t = 0 included.
+    assert (len(got["gps/fix"]), len(got["gps/vel"]), len(got["air_pressure"])) == (11, 11, 101)
+    fixes = got["gps/fix"]
+    lat = np.array([f.latitude for f in fixes])  # type: ignore[attr-defined]
+    alt = np.array([f.altitude for f in fixes])  # type: ignore[attr-defined]
+    # Free-running at hover speed, uncontrolled, the vehicle stays within centimetres of 1 m in 2 s.
+    north_m = (lat - np.degrees(suite.gps.origin_latitude)) * 111_200.0
+    assert np.abs(north_m).max() < 5 * suite.gps.horizontal_noise  # white noise of 3 m, no drift
+    assert np.abs(alt - (suite.gps.origin_altitude + 1.0)).max() < 5 * suite.gps.vertical_noise
+    assert np.std(north_m) > 0.3 * suite.gps.horizontal_noise  # the noise is really on
+    assert all(f.position_covariance_type == 2 for f in fixes)  # type: ignore[attr-defined]
+    pressure = np.array([m.fluid_pressure for m in got["air_pressure"]])  # type: ignore[attr-defined]
+    expected = isa_pressure(suite.baro.ground_altitude + 1.0, suite.baro.sea_level_pressure)
+    spread = 5 * math.hypot(suite.baro.pressure_noise, suite.baro.drift_sigma)
+    assert np.abs(pressure - expected).max() < spread
+    assert 0.5 * suite.baro.pressure_noise < np.std(np.diff(pressure)) / math.sqrt(2) < 2 * suite.baro.pressure_noise

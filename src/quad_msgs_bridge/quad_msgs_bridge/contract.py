@@ -11,16 +11,17 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 
 # Frames (REP-103/105): world ENU, body FLU; the IMU sits at the body origin.
 WORLD_FRAME = "odom"
 BODY_FRAME = "base_link"
 IMU_FRAME = "imu_link"
+GPS_FRAME = "gps_link"  # at the body origin, like imu_link
 
 # A lockstep step is a handful of messages, but a recorder or monitor may lag
 # behind the chain by hundreds of steps on a loaded 2-core machine; a deep
@@ -77,9 +78,26 @@ EVENTS = Topic(
     "sim/events", DiagnosticArray, RELIABLE, "run events (crash, flip, controller_timeout); one status, name = kind"
 )
 
+# Optional sensors (config/sensors/*.yaml); published only when enabled there.
+GPS_FIX = Topic("gps/fix", NavSatFix, RELIABLE, "GPS fix around the configured geodetic origin; diagonal covariance")
+GPS_VELOCITY = Topic("gps/vel", TwistStamped, RELIABLE, "GPS velocity, m/s, in odom (ENU)")
+AIR_PRESSURE = Topic("air_pressure", FluidPressure, RELIABLE, "barometer static pressure, Pa (ISA)")
+
 # The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).
 EVENT_CRASH = "crash"
 EVENT_FLIP = "flip"
 EVENT_CONTROLLER_TIMEOUT = "controller_timeout"
 
-ALL_TOPICS = (CLOCK, IMU_RAW, IMU, ODOM, MOTOR_SPEEDS, MOTOR_COMMAND, SETPOINT, EVENTS)
+ALL_TOPICS = (
+    CLOCK,
+    IMU_RAW,
+    IMU,
+    ODOM,
+    MOTOR_SPEEDS,
+    MOTOR_COMMAND,
+    SETPOINT,
+    EVENTS,
+    GPS_FIX,
+    GPS_VELOCITY,
+    AIR_PRESSURE,
+)

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 
-from .contract import BODY_FRAME, IMU_FRAME, WORLD_FRAME
+from .contract import BODY_FRAME, GPS_FRAME, IMU_FRAME, WORLD_FRAME
 from .errors import MessageError
 
 NS = 1_000_000_000
@@ -189,3 +189,47 @@ def read_setpoint(msg: PoseStamped) -> SetpointReading:
     if abs(norm - 1.0) > 1e-3:
         raise MessageError(f"setpoint orientation must be a unit quaternion, norm is {norm:.4f}")
     return SetpointReading(stamp_to_ns(msg.header.stamp), z, q / norm)
+
+
+# -- the optional sensors: GPS and barometer (encoders only; readers are other people's code) ---------
+
+# sensor_msgs/NavSatStatus: a fix from GPS alone.
+_STATUS_FIX = 0
+_SERVICE_GPS = 1
+_COVARIANCE_DIAGONAL_KNOWN = 2
+
+
+def navsatfix_msg(
+    *, stamp_ns: int, latitude: float, longitude: float, altitude: float, covariance_diagonal: Vector
+) -> NavSatFix:
+    """latitude, longitude in deg, altitude in m above the WGS-84 ellipsoid; covariance ENU m^2."""
+    msg = NavSatFix()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = GPS_FRAME
+    msg.status.status = _STATUS_FIX
+    msg.status.service = _SERVICE_GPS
+    msg.latitude, msg.longitude, msg.altitude = float(latitude), float(longitude), float(altitude)
+    cov = [0.0] * 9
+    cov[0], cov[4], cov[8] = (float(c) for c in covariance_diagonal)
+    msg.position_covariance = cov
+    msg.position_covariance_type = _COVARIANCE_DIAGONAL_KNOWN
+    return msg
+
+
+def gps_velocity_msg(*, stamp_ns: int, velocity_enu: Vector) -> TwistStamped:
+    """The receiver's velocity, m/s, in the world frame (ENU)."""
+    msg = TwistStamped()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = WORLD_FRAME
+    _set_vec(msg.twist.linear, velocity_enu)
+    return msg
+
+
+def air_pressure_msg(*, stamp_ns: int, pressure: float, variance: float) -> FluidPressure:
+    """Static pressure in Pa (FluidPressure's unit), variance in Pa^2."""
+    msg = FluidPressure()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = BODY_FRAME
+    msg.fluid_pressure = float(pressure)
+    msg.variance = float(variance)
+    return msg

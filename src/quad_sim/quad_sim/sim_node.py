@@ -27,7 +27,7 @@ from sensor_msgs.msg import JointState
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError, MessageError
 from quad_msgs_bridge.events import EventLevel, event_msg
-from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
     EXIT_VEHICLE_EVENT,
@@ -38,7 +38,11 @@ from quad_msgs_bridge.runtime import (
 from quad_msgs_bridge.vehicle import load_vehicle
 
 from .backend import BackendKind, make_backend
+from .barometer import Barometer
 from .errors import SimError
+from .gps import Gps
+from .imu_noise import ImuNoise
+from .sensor_config import ImuNoiseParams, load_sensors
 from .sensors import IdealNoise, NoiseModel, WhiteNoise
 from .sim_settings import PARAMETERS, LiveSettings, TimeoutPolicy, non_negative, positive
 from .simulator import Simulator
@@ -65,6 +69,9 @@ class SimNode(Node):
             position = [float(v) for v in p("initial_position").value]
             if len(position) != 3:
                 raise SimError(f"initial_position: expected [x, y, z] in m, got {position}")
+            sensors = load_sensors(resolve("sensors", str(p("sensors").value)))
+            # One stream per sensor: switching the GPS on must not change the IMU noise.
+            imu_seed, gps_seed, baro_seed = np.random.SeedSequence(int(p("seed").value)).spawn(3)
             self.sim = Simulator(
                 self.vehicle,
                 backend=make_backend(kind, self.vehicle, dt=1.0 / physics_rate, gui=bool(p("gui").value)),
@@ -72,7 +79,7 @@ class SimNode(Node):
                 sensor_rate=sensor_rate,
                 initial_position=tuple(position),
                 initial_rotor_speed=self._initial_speed(),
-                noise=self._noise(),
+                noise=self._noise(sensors.imu, np.random.default_rng(imu_seed)),
             )
             self.detector = EventDetector(self.vehicle, limits=self.settings.limits)
         except SimError as exc:
@@ -104,12 +111,56 @@ class SimNode(Node):
         self.create_subscription(
             contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, self._on_command, contract.MOTOR_COMMAND.qos
         )
+        # The optional sensors, bound once: the loop calls each without asking what it is.
+        period_ns = round(1e9 / sensor_rate)
+        self._optional: list[Callable[[int], None]] = []
+        try:
+            if sensors.gps.enabled:
+                self._optional.append(self._gps_sampler(Gps(sensors.gps, period_ns, np.random.default_rng(gps_seed))))
+            if sensors.baro.enabled:
+                baro = Barometer(sensors.baro, period_ns, np.random.default_rng(baro_seed))
+                self._optional.append(self._baro_sampler(baro))
+        except SimError as exc:
+            raise ConfigError(f"{sensors.source}: {exc}") from None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         mode = "lockstep" if self.lockstep else f"free-running at {self.settings.real_time_factor}x"
         self.get_logger().info(
             f"{self.vehicle.name} at {position} m, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}, "
             f"on_timeout={self.settings.on_timeout.value}"
         )
+
+    def _gps_sampler(self, gps: Gps) -> Callable[[int], None]:
+        fix_pub, vel_pub = self._publisher(contract.GPS_FIX), self._publisher(contract.GPS_VELOCITY)
+
+        def sample(stamp_ns: int) -> None:
+            if gps.due(stamp_ns):
+                state = self.sim.state
+                fix = gps.sample(stamp_ns, state.position, state.linear_velocity)
+                msg = conversions.navsatfix_msg(
+                    stamp_ns=stamp_ns,
+                    latitude=fix.latitude,
+                    longitude=fix.longitude,
+                    altitude=fix.altitude,
+                    covariance_diagonal=fix.position_covariance,
+                )
+                self._send(fix_pub, contract.GPS_FIX.name, msg)
+                vel = conversions.gps_velocity_msg(stamp_ns=stamp_ns, velocity_enu=fix.velocity_enu)
+                self._send(vel_pub, contract.GPS_VELOCITY.name, vel)
+
+        return sample
+
+    def _baro_sampler(self, baro: Barometer) -> Callable[[int], None]:
+        pub = self._publisher(contract.AIR_PRESSURE)
+
+        def sample(stamp_ns: int) -> None:
+            if baro.due(stamp_ns):
+                reading = baro.sample(stamp_ns, float(self.sim.state.position[2]))
+                msg = conversions.air_pressure_msg(
+                    stamp_ns=stamp_ns, pressure=reading.pressure, variance=reading.variance
+                )
+                self._send(pub, contract.AIR_PRESSURE.name, msg)
+
+        return sample
 
     def _publisher(self, topic: contract.Topic) -> Publisher:
         self.published[topic.name] = 0
@@ -119,10 +170,15 @@ class SimNode(Node):
         speed = float(self.get_parameter("initial_rotor_speed").value)
         return None if speed < self.vehicle.min_speed else speed  # None: the motors idle
 
-    def _noise(self) -> NoiseModel:
+    def _noise(self, imu: ImuNoiseParams, rng: np.random.Generator) -> NoiseModel:
         gyro = non_negative("gyro_noise_std", self.get_parameter("gyro_noise_std").value)
         accel = non_negative("accel_noise_std", self.get_parameter("accel_noise_std").value)
-        if gyro == 0.0 and accel == 0.0:
+        white = gyro > 0.0 or accel > 0.0
+        if imu.enabled and white:
+            raise SimError("gyro_noise_std/accel_noise_std and a sensors file with imu noise: choose one")
+        if imu.enabled:
+            return ImuNoise(imu, rng)
+        if not white:
             return IdealNoise()
         rng = np.random.default_rng(int(self.get_parameter("seed").value))
         return WhiteNoise(gyro_std=gyro, accel_std=accel, rng=rng)
@@ -223,6 +279,8 @@ class SimNode(Node):
         frame = self.sim.frame
         self.publish(frame)
         self._wait_for_subscribers(executor, frame)
+        for sample in self._optional:
+            sample(frame.stamp_ns)
         clock = time.perf_counter
         cost = self.cost
         while self._running():
@@ -240,6 +298,8 @@ class SimNode(Node):
                 raise RunFailed(f"simulation stopped at {frame.stamp_ns / 1e9:.3f} s: {exc}") from None
             t2 = clock()
             self.publish(frame)
+            for sample in self._optional:
+                sample(frame.stamp_ns)
             t3 = clock()
             cost["wait"] += t1 - t0
             cost["physics"] += t2 - t1
@@ -258,7 +318,7 @@ class SimNode(Node):
         """Stay until every reader acknowledged the last step: a writer that goes away
         takes its unacknowledged messages with it (measured: under load a recorder lost
         the final step of a run)."""
-        for pub in (self.imu_pub, self.clock_pub, self.odom_pub, self.speeds_pub, self.events_pub):
+        for pub in self.publishers:
             if not pub.wait_for_all_acked(Duration(seconds=timeout)):
                 self.get_logger().warning(f"{pub.topic_name}: not every reader acknowledged within {timeout:g} s")
 

@@ -81,6 +81,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     parser.add_argument(
+        "--sensors",
+        default="ideal",
+        metavar="NAME|PATH",
+        help="sensor suite in config/sensors/: ideal (default) or adis16448 (IMU noise, GPS, barometer)",
+    )
+    parser.add_argument(
         "--gyro-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)"
     )
     parser.add_argument(
@@ -122,6 +128,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "duration": float(duration),
         "gui": bool(args.gui),
         "seed": int(args.seed),
+        "sensors": str(args.sensors),
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
