@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
 
 from quad_msgs_bridge import contract
 from quad_msgs_bridge.contract import ALL_TOPICS, Topic
@@ -22,6 +22,9 @@ EXPECTED = {
     "command/motor_speed": JointState,
     "setpoint": PoseStamped,
     "sim/events": DiagnosticArray,
+    "gps/fix": NavSatFix,
+    "gps/vel": TwistStamped,
+    "air_pressure": FluidPressure,
 }
 
 

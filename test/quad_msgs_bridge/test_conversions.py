@@ -218,3 +218,21 @@ def test_read_setpoint_rejects_nan() -> None:
     msg = cv.setpoint_msg(stamp_ns=0, altitude=1.0, orientation=[math.nan, 0, 0, 1])
     with pytest.raises(MessageError, match=r"NaN or Inf"):
         cv.read_setpoint(msg)
+
+
+def test_navsatfix_msg() -> None:
+    msg = cv.navsatfix_msg(
+        stamp_ns=2_000_000_000, latitude=47.5, longitude=8.5, altitude=501.0, covariance_diagonal=[9.0, 9.0, 36.0]
+    )
+    assert (msg.header.stamp.sec, msg.header.frame_id) == (2, "gps_link")
+    assert (msg.latitude, msg.longitude, msg.altitude) == (47.5, 8.5, 501.0)
+    assert list(msg.position_covariance) == [9.0, 0.0, 0.0, 0.0, 9.0, 0.0, 0.0, 0.0, 36.0]
+    assert msg.position_covariance_type == msg.COVARIANCE_TYPE_DIAGONAL_KNOWN
+    assert (msg.status.status, msg.status.service) == (msg.status.STATUS_FIX, msg.status.SERVICE_GPS)
+
+
+def test_gps_velocity_and_air_pressure_msgs() -> None:
+    vel = cv.gps_velocity_msg(stamp_ns=5, velocity_enu=[1.0, -2.0, 0.5])
+    assert (vel.header.frame_id, vel.twist.linear.x, vel.twist.linear.y, vel.twist.linear.z) == ("odom", 1.0, -2.0, 0.5)
+    p = cv.air_pressure_msg(stamp_ns=5, pressure=95_000.5, variance=31.25)
+    assert (p.header.stamp.nanosec, p.fluid_pressure, p.variance) == (5, 95_000.5, 31.25)
