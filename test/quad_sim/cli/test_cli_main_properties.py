@@ -209,7 +209,10 @@ def valid_argv(draw: st.DrawFn, path: tuple[str, ...], leaf: argparse.ArgumentPa
         else:
             words = draw(st.lists(WORD, min_size=1, max_size=3)) if action.nargs in ("+", "*") else [draw(WORD)]
         converted = [action.type(w) if action.type else w for w in words]
-        expected[action.dest] = converted if action.nargs in ("+", "*") else converted[0]
+        if isinstance(action, argparse._AppendAction):  # a repeatable option: a list of its values
+            expected[action.dest] = converted
+        else:
+            expected[action.dest] = converted if action.nargs in ("+", "*") else converted[0]
         options += [flag, *words] if draw(st.booleans()) or len(words) > 1 else [f"{flag}={words[0]}"]
     if remainder is not None:  # options first: everything after the positionals is the node's
         return [*path, *options, *positionals, *remainder], expected

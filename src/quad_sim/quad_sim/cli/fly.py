@@ -36,6 +36,7 @@ from .bag.recorder import Recorder
 from .diagnose import Stall, find_stall
 from .errors import CliError
 from .graph import Graph, NodeSpec
+from .interrupt import CtrlC
 from .monitor import Monitor
 from .summary import Summary, summarize
 
@@ -189,6 +190,13 @@ def fly(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
 
     localhost_default()
+    with CtrlC() as ctrl_c:
+        return _fly(args, scenario, duration, out, specs, ctrl_c)
+
+
+def _fly(
+    args: argparse.Namespace, scenario: Scenario, duration: float, out: Path, specs: list[NodeSpec], ctrl_c: CtrlC
+) -> int:
     _say(
         f"quadsim: ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}, "
         f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}",
@@ -211,7 +219,7 @@ def fly(args: argparse.Namespace) -> int:
     try:
         with graph:
             _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
-            _watch(graph, monitor, executor, duration, args, received, outcome)
+            _watch(graph, monitor, executor, duration, args, received, outcome, ctrl_c)
     except KeyboardInterrupt:
         # At any moment: starting, flying or stopping; the graph has stopped every node.
         outcome.interrupted = True
@@ -229,6 +237,7 @@ def fly(args: argparse.Namespace) -> int:
         executor.remove_node(monitor)
         monitor.destroy_node()
         rclpy.shutdown()
+    outcome.interrupted |= ctrl_c.requested
     _report_events(monitor, args, outcome)
     data: dict[str, object] = {
         "scenario": scenario.name,
@@ -257,7 +266,7 @@ def fly(args: argparse.Namespace) -> int:
         _print_summary(summary, out)
     if recorder is not None and not args.no_plot and "summary_error" not in data:
         _plot(out, args)
-    if outcome.interrupted:
+    if outcome.interrupted or ctrl_c.requested:
         return 130
     if outcome.failure is not None:
         raise outcome.failure
@@ -284,11 +293,13 @@ def _watch(
     args: argparse.Namespace,
     received: Callable[[], int],
     outcome: Outcome,
+    ctrl_c: CtrlC,
 ) -> None:
     """Spin the monitor until the simulator ends its run; raise CliError when a node dies or the run fails."""
     last_check = last_print = time.monotonic()
     sim = graph.get("sim_node")
     while True:
+        ctrl_c.check()
         executor.spin_once(timeout_sec=0.05)
         now = time.monotonic()
         if now - last_check < 0.1:

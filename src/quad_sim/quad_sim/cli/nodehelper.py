@@ -25,6 +25,7 @@ from rclpy.signals import SignalHandlerOptions
 from quad_msgs_bridge.runtime import localhost_default
 
 from .errors import CliError
+from .interrupt import CtrlC
 
 _TYPE = re.compile(r"^(?P<pkg>[A-Za-z][A-Za-z0-9_]*)/(?:(?P<kind>msg|srv|action)/)?(?P<name>[A-Z][A-Za-z0-9_]*)$")
 
@@ -56,6 +57,12 @@ class CliNode:
     node: Node
     executor: SingleThreadedExecutor
     context: Context
+    ctrl_c: CtrlC
+
+    def spin_once(self, timeout_sec: float) -> None:
+        """One spin; a Ctrl-C pressed meanwhile comes out here, never from inside rclpy (interrupt.py)."""
+        self.ctrl_c.check()
+        self.executor.spin_once(timeout_sec=timeout_sec)
 
     def spin_for(self, seconds: float) -> None:
         deadline = time.monotonic() + seconds
@@ -63,7 +70,7 @@ class CliNode:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 return
-            self.executor.spin_once(timeout_sec=min(remaining, 0.05))
+            self.spin_once(min(remaining, 0.05))
 
     def spin_until(self, done: Callable[[], bool], *, timeout: float | None = None) -> bool:
         """Spin until ``done()``; False if ``timeout`` wall seconds passed first."""
@@ -71,7 +78,7 @@ class CliNode:
         while self.context.ok() and not done():
             if deadline is not None and time.monotonic() >= deadline:
                 return False
-            self.executor.spin_once(timeout_sec=0.05)
+            self.spin_once(0.05)
         return done()
 
     def discover(self, seconds: float, *, quiet: float = 0.5) -> None:
@@ -129,7 +136,8 @@ def cli_node(name: str = "quadsim", *, use_sim_time: bool = False) -> Iterator[C
         )
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        yield CliNode(node, executor, context)
+        with CtrlC() as ctrl_c:
+            yield CliNode(node, executor, context, ctrl_c)
     finally:
         if node is not None:
             node.destroy_node()

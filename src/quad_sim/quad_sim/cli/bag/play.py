@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -131,7 +131,10 @@ class _Player:
         self.clock_pub = clock_pub
         self.stats = PlayStats()
 
-    def play_once(self, *, rate: float, start_ns: int, clock_hz: float | None) -> None:
+    def play_once(
+        self, *, rate: float, start_ns: int, clock_hz: float | None, check: Callable[[], None] = lambda: None
+    ) -> None:
+        """One pass over the bag; ``check`` is called between messages (it raises to stop)."""
         from rosgraph_msgs.msg import Clock
 
         wall0 = time.monotonic()
@@ -153,6 +156,7 @@ class _Player:
                 continue
             target = wall0 + (message.log_time_ns - start_ns) / rate / 1e9
             while True:
+                check()
                 now = time.monotonic()
                 if period is not None and now >= next_tick:
                     tick(now)
@@ -216,7 +220,9 @@ def main(args: argparse.Namespace) -> int:
         )
         try:
             while True:
-                player.play_once(rate=args.rate, start_ns=info.start_ns + offset_ns, clock_hz=args.clock)
+                player.play_once(
+                    rate=args.rate, start_ns=info.start_ns + offset_ns, clock_hz=args.clock, check=cli.ctrl_c.check
+                )
                 player.stats.loops += 1
                 if not args.loop:
                     break

@@ -74,7 +74,7 @@ def main(args: argparse.Namespace) -> int:
         try:
             print(f"Recording to '{out}'. Press Ctrl-C to stop.", file=sys.stderr, flush=True)
             while cli.context.ok():
-                cli.executor.spin_once(timeout_sec=0.1)
+                cli.spin_once(0.1)
         except KeyboardInterrupt:
             pass
         finally:

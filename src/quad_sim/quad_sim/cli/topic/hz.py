@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             return args.duration is not None and time.monotonic() - start >= args.duration
 
         while cli.context.ok() and not finished():
-            cli.executor.spin_once(timeout_sec=0.01)
+            cli.spin_once(0.01)
             if time.monotonic() - last_report >= REPORT_PERIOD:
                 last_report = time.monotonic()
                 stats = statistics(stamps)
