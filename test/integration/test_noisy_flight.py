@@ -32,3 +32,19 @@ def test_paper_flight_with_adis16448_noise(tmp_path: Path) -> None:
     counts = read_mcap(next((tmp_path / "bag").glob("*.mcap"))).counts
     assert counts["/gps/fix"] == counts["/gps/vel"] == 31  # 5 Hz on [0, 6] s
     assert counts["/air_pressure"] == 301  # 50 Hz
+
+
+def test_paper_flight_in_the_outdoor_wind(tmp_path: Path) -> None:
+    from quad_sim.cli.bagdata import read_flight
+
+    args = [QUADSIM, "fly", "--aero", "outdoor", "--out", str(tmp_path), "--no-plot", "--quiet"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert abs(summary["altitude_final_error"]) < 0.05  # altitude is held in the wind
+    odom = read_flight(tmp_path / "bag").odom
+    # The controller holds altitude and attitude, not position: a 3 m/s east wind carries the
+    # vehicle east (0.4 m in the first second from rest, test_aero.py), and only east.
+    east, north = odom.position[-1, 0], odom.position[-1, 1]
+    assert east > 1.0, east
+    assert abs(north) < 0.5 * east, (east, north)

@@ -37,6 +37,7 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 
+from .aero_config import load_effects
 from .backend import BackendKind, make_backend
 from .barometer import Barometer
 from .errors import SimError
@@ -71,7 +72,10 @@ class SimNode(Node):
                 raise SimError(f"initial_position: expected [x, y, z] in m, got {position}")
             sensors = load_sensors(resolve("sensors", str(p("sensors").value)))
             # One stream per sensor: switching the GPS on must not change the IMU noise.
-            imu_seed, gps_seed, baro_seed = np.random.SeedSequence(int(p("seed").value)).spawn(3)
+            imu_seed, gps_seed, baro_seed, aero_seed = np.random.SeedSequence(int(p("seed").value)).spawn(4)
+            effects = load_effects(
+                resolve("aero", str(p("aero").value)), self.vehicle, np.random.default_rng(aero_seed)
+            )
             self.sim = Simulator(
                 self.vehicle,
                 backend=make_backend(kind, self.vehicle, dt=1.0 / physics_rate, gui=bool(p("gui").value)),
@@ -80,6 +84,7 @@ class SimNode(Node):
                 initial_position=tuple(position),
                 initial_rotor_speed=self._initial_speed(),
                 noise=self._noise(sensors.imu, np.random.default_rng(imu_seed)),
+                effects=effects,
             )
             self.detector = EventDetector(self.vehicle, limits=self.settings.limits)
         except SimError as exc:

@@ -96,6 +96,7 @@ PARAMETERS: dict[str, Param] = {
     "duration": Param(0.0, "sim seconds to run, then exit 0; 0 runs until stopped"),
     "gui": Param(False, "open the PyBullet GUI (needs a display)"),
     "seed": Param(0, "seed of the sensor noise generator"),
+    "aero": Param("none", "aerodynamics and wind: a name in config/aero/ (none, outdoor) or a path"),
     "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448) or a path"),
     "gyro_noise_std": Param(0.0, "white gyro noise, rad/s per sample (0 = ideal)"),
     "accel_noise_std": Param(0.0, "white accelerometer noise, m/s^2 per sample (0 = ideal)"),

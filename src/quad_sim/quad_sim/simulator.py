@@ -9,21 +9,25 @@ that stamps never drift.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .aero import Effect
 from .backend import PhysicsBackend
 from .errors import SimConfigError, SimError
 from .motors import MotorModel, rotor_loads
 from .sensors import Imu, NoiseModel, odometry
-from .state import RigidBodyState, SensorFrame
+from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
 
 NS_PER_S = 1_000_000_000
+
+# (state at the start of the step, rotor speeds rad/s, time s) -> (forces, points, torque), body frame.
+LoadsFn = Callable[[RigidBodyState, np.ndarray, float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 def _integer_ratio(value: float, what: str, allowed: str) -> int:
@@ -36,12 +40,19 @@ def _integer_ratio(value: float, what: str, allowed: str) -> int:
 class Simulator:
     """A vehicle in a physics backend, stepped one sensor period at a time.
 
-    initial_position is the centre of mass (m, world). The body is a box resting on its
+    initial_position is the centre of mass (m, world), initial_velocity its velocity (m/s,
+    world; the default is at rest, e.g. to start a drag test in forward flight). The body is a box resting on its
     bottom face, so any z below half the body height (in particular z = 0) means "standing
     on the ground": the centre is placed at body_size.z / 2. A negative z is an error.
     The IMU sample of a frame is the average of the per-physics-step readings over the
     sensor period (a real IMU integrates over its output period); its noise is drawn once
     per frame. reset() does not rewind the noise generator.
+
+    effects (aero.Effect, e.g. from aero_config.make_effects) add loads in every physics step,
+    evaluated from the state at the start of the step. Their summed force is one more force at
+    the centre of mass (body point 0, 0, 0) beside the rotor thrusts, their summed torque adds
+    to the rotors'. With no effects the loads are the rotors' alone, computed exactly as
+    without this option.
     """
 
     def __init__(
@@ -52,8 +63,10 @@ class Simulator:
         physics_rate: float = 1000.0,
         sensor_rate: float = 500.0,
         initial_position: Sequence[float] = (0.0, 0.0, 0.0),
+        initial_velocity: Sequence[float] = (0.0, 0.0, 0.0),
         initial_rotor_speed: float | None = None,
         noise: NoiseModel | None = None,
+        effects: Sequence[Effect] = (),
     ) -> None:
         for name, rate in (("physics_rate", physics_rate), ("sensor_rate", sensor_rate)):
             if not (math.isfinite(rate) and rate > 0.0):
@@ -77,6 +90,9 @@ class Simulator:
         if position[2] < 0.0:
             raise SimConfigError(f"initial_position z must be >= 0 m (0 = on the ground), got {position[2]}")
         position[2] = max(position[2], 0.5 * params.body_size[2])
+        velocity = np.array(initial_velocity, dtype=float)
+        if velocity.shape != (3,) or not np.all(np.isfinite(velocity)):
+            raise SimConfigError(f"initial_velocity must be three finite numbers (m/s), got {initial_velocity!r}")
         speed = params.min_speed if initial_rotor_speed is None else float(initial_rotor_speed)
         if not (math.isfinite(speed) and params.min_speed - 1e-9 <= speed <= params.max_speed + 1e-9):
             limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
@@ -84,11 +100,14 @@ class Simulator:
 
         self._params = params
         self._backend = backend
-        self._initial_state = RigidBodyState.at_rest(position)
+        self._initial_state = RigidBodyState(position, np.array(IDENTITY_QUATERNION), velocity, np.zeros(3))
         self._initial_speed = speed
         self._motors = MotorModel(params, dt=self._dt, initial_speed=speed)
         # The noise model is bound here once; step() never branches on options.
         self._imu = Imu(params.gravity, noise)
+        # Likewise the loads function: the rotors alone, or the rotors plus the effects.
+        self._effects = tuple(effects)
+        self._loads: LoadsFn = self._rotor_loads if not self._effects else self._loads_with_effects
         self.reset()
 
     @property
@@ -129,14 +148,36 @@ class Simulator:
         self._frame = SensorFrame(0, self._imu.measure_static(self._state), odometry(self._state), self._motors.speeds)
         return self._frame
 
+    @property
+    def effects(self) -> tuple[Effect, ...]:
+        return self._effects
+
+    def _rotor_loads(
+        self, state: RigidBodyState, speeds: np.ndarray, time_s: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return rotor_loads(self._params, speeds)
+
+    def _loads_with_effects(
+        self, state: RigidBodyState, speeds: np.ndarray, time_s: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        forces, points, torque = rotor_loads(self._params, speeds)
+        extra_force = np.zeros(3)
+        extra_torque = np.zeros(3)
+        for effect in self._effects:
+            f, t = effect.loads(state, speeds, time_s)
+            extra_force += f
+            extra_torque += t
+        return np.vstack((forces, extra_force)), np.vstack((points, np.zeros(3))), torque + extra_torque
+
     def step(self, command: np.ndarray | Sequence[float]) -> SensorFrame:
         """Hold `command` ((n,) rotor speeds, rad/s) for one sensor period; return the new frame."""
         cmd = np.asarray(command, dtype=float)
-        backend, motors, params = self._backend, self._motors, self._params
+        backend, motors, loads = self._backend, self._motors, self._loads
         states = [self._state]
-        for _ in range(self._substeps):
+        for i in range(self._substeps):
             speeds = motors.step(cmd)  # validates shape and finiteness; raises before any physics
-            forces, points, torque = rotor_loads(params, speeds)
+            time_s = (self._time_ns + i * self._physics_period_ns) / NS_PER_S
+            forces, points, torque = loads(states[-1], speeds, time_s)
             backend.step(forces, points, torque)
             states.append(backend.state())
         state = states[-1]

@@ -82,6 +82,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     parser.add_argument(
+        "--aero",
+        default="none",
+        metavar="NAME|PATH",
+        help="aerodynamics in config/aero/: none (default) or outdoor (rotor and body drag, ground effect, wind)",
+    )
+    parser.add_argument(
         "--sensors",
         default="ideal",
         metavar="NAME|PATH",
@@ -130,6 +136,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "gui": bool(args.gui),
         "seed": int(args.seed),
         "sensors": str(args.sensors),
+        "aero": str(args.aero),
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
