@@ -34,14 +34,29 @@ def test_paper_flight_with_adis16448_noise(tmp_path: Path) -> None:
     assert counts["/air_pressure"] == 301  # 50 Hz
 
 
-def test_paper_flight_in_the_outdoor_wind(tmp_path: Path) -> None:
+def test_paper_flight_with_everything_on(tmp_path: Path) -> None:
+    """Wind, drag, ground effect and the ADIS16448 suite at once: the test still flies."""
     from quad_sim.cli.bagdata import read_flight
 
-    args = [QUADSIM, "fly", "--aero", "outdoor", "--out", str(tmp_path), "--no-plot", "--quiet"]
+    args = [
+        QUADSIM,
+        "fly",
+        "--aero",
+        "outdoor",
+        "--sensors",
+        "adis16448",
+        "--out",
+        str(tmp_path),
+        "--no-plot",
+        "--quiet",
+    ]
     done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert abs(summary["altitude_final_error"]) < 0.05  # altitude is held in the wind
+    assert summary["nan_values"] == 0 and summary["clock_skipped_steps"] == 0
+    first, second = summary["roll_segments"]
+    assert first["peak_deg"] > 5.0 and second["peak_deg"] < -5.0  # the doublet, biased by the filter
     odom = read_flight(tmp_path / "bag").odom
     # The controller holds altitude and attitude, not position: a 3 m/s east wind carries the
     # vehicle east (0.4 m in the first second from rest, test_aero.py), and only east.
