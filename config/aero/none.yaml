@@ -18,3 +18,6 @@ wind:
   mean: {value: [3.0, 0.0, 0.0], unit: m/s}
   gust_std: {value: [0.59, 0.59, 0.30], unit: m/s}
   gust_correlation_time: {value: [7.7, 7.7, 1.0], unit: s}
+rotor_inertia:
+  enabled: false
+  inertia: {value: 7.66875e-6, unit: kg m^2}

@@ -35,3 +35,10 @@ wind:
   mean: {value: [3.0, 0.0, 0.0], unit: m/s}
   gust_std: {value: [0.59, 0.59, 0.30], unit: m/s}
   gust_correlation_time: {value: [7.7, 7.7, 1.0], unit: s}
+# RotorS rotors_description/urdf/hummingbird.xacro: a rotor is a 0.009 kg box 0.1 m x 0.015 m,
+# J_r = m (0.1^2 + 0.015^2) / 12 = 7.67e-6 kg m^2 (RotorS's extra factor 10, rotor_velocity_slowdown_sim,
+# only makes up for its slowed-down Gazebo joints and is left out). Gives the gyroscopic torque
+# omega x (J_r sum s_i w_i z) and the spin-up reaction J_r sum s_i dw_i/dt z (s_i +1 clockwise).
+rotor_inertia:
+  enabled: true
+  inertia: {value: 7.66875e-6, unit: kg m^2}

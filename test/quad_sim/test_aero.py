@@ -19,10 +19,11 @@ from quad_sim.aero import (
     GroundEffect,
     GustyWind,
     RotorDrag,
+    RotorInertia,
     StillAir,
     cheeseman_bennett_ratio,
 )
-from quad_sim.aero_config import load_aero, make_effects
+from quad_sim.aero_config import ROTORS_HUMMINGBIRD_ROTOR_INERTIA, load_aero, make_effects
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError
 from quad_sim.simulator import Simulator
@@ -386,3 +387,98 @@ def test_initial_velocity_is_validated(params: VehicleParams) -> None:
     backend = make_backend("reference", params, dt=1e-3)
     with pytest.raises(SimConfigError, match="initial_velocity must be three finite numbers"):
         Simulator(params, backend=backend, initial_velocity=(1.0, float("nan"), 0.0))
+
+
+# --- rotor inertia --------------------------------------------------------------------------------
+
+J_R = ROTORS_HUMMINGBIRD_ROTOR_INERTIA
+CW = np.array([1.0, 0.0, 1.0, 0.0])  # rotor_0 and rotor_2 spin clockwise seen from above
+CCW = 1.0 - CW
+
+
+def test_rotor_spin_up_reacts_on_the_yaw_axis(params: VehicleParams) -> None:
+    effect = RotorInertia(params, J_R)
+    assert effect.kind is EffectKind.ROTOR_INERTIA
+    w = np.full(4, 400.0)
+    force, torque = effect.loads(moving((0.0, 0.0, 0.0)), w, 0.0)
+    np.testing.assert_array_equal(torque, 0.0)  # the first query has no previous speeds
+    np.testing.assert_array_equal(force, 0.0)
+    _, torque = effect.loads(moving((0.0, 0.0, 0.0)), w + 8.0 * CW, 1e-3)
+    # Speeding up a clockwise rotor (spin vector -z) pushes the body +z, like its drag reaction.
+    np.testing.assert_allclose(torque, [0.0, 0.0, J_R * 2 * 8.0 / 1e-3], rtol=1e-12)
+    _, again = effect.loads(moving((0.0, 0.0, 0.0)), w + 8.0 * CW, 1e-3)
+    np.testing.assert_array_equal(again, torque)  # the same query twice: the same loads
+    _, torque = effect.loads(moving((0.0, 0.0, 0.0)), w + 8.0 * CW + 4.0 * CCW, 3e-3)
+    np.testing.assert_allclose(torque, [0.0, 0.0, -J_R * 2 * 4.0 / 2e-3], rtol=1e-12)
+    _, torque = effect.loads(moving((0.0, 0.0, 0.0)), w, 0.0)  # back in time: a reset
+    np.testing.assert_array_equal(torque, 0.0)
+
+
+def test_rotor_gyroscopic_torque_is_omega_cross_momentum(params: VehicleParams) -> None:
+    effect = RotorInertia(params, J_R)
+    w = 400.0 + 100.0 * CW  # net: clockwise, rotor angular momentum -J_R * 200 z
+    net = J_R * 200.0
+    for omega_body, expected in (
+        ((2.0, 0.0, 0.0), [0.0, -2.0 * net, 0.0]),  # rolling +p: a -y (nose-down) torque
+        ((0.0, 3.0, 0.0), [3.0 * net, 0.0, 0.0]),
+        ((0.0, 0.0, 5.0), [0.0, 0.0, 0.0]),  # along the spin axis: nothing
+    ):
+        effect.loads(moving((0.0, 0.0, 0.0)), w, 0.0)
+        # The world rates of a vehicle yawed 90 deg: the effect must use body rates.
+        rpy = (0.0, 0.0, np.pi / 2)
+        world = moving((0.0, 0.0, 0.0), rpy=rpy).rotation @ np.array(omega_body)
+        _, torque = effect.loads(moving((0.0, 0.0, 0.0), rpy=rpy, omega=tuple(world)), w, 1e-3)
+        np.testing.assert_allclose(torque, expected, atol=1e-15)
+        effect.loads(moving((0.0, 0.0, 0.0)), w, -1.0)  # reset for the next row
+
+
+def test_rotor_inertia_is_validated(params: VehicleParams) -> None:
+    with pytest.raises(SimConfigError, match=r"rotor_inertia inertia: expected a finite number >= 0 kg m\^2"):
+        RotorInertia(params, -1e-6)
+
+
+def test_spinning_up_the_cw_pair_yaws_the_body_positive(make_sim: SimFactory, params: VehicleParams) -> None:
+    hover = np.full(4, params.hover_speed)
+    start = {"initial_position": (0.0, 0.0, 5.0), "initial_rotor_speed": hover[0]}
+    plain, spun = make_sim(**start), make_sim(**start, effects=(RotorInertia(params, J_R),))
+    for sim in (plain, spun):
+        sim.step(hover)  # one held step, so the effect has the previous speeds from here on
+        fly(sim, 0.2, hover + 30.0 * CW)  # 16 motor time constants: the spin-up is over
+    # Angular momentum: the rotors gained J_R * 2 * 30 along -z, the body as much along +z.
+    extra = spun.state.body_angular_velocity[2] - plain.state.body_angular_velocity[2]
+    assert extra == pytest.approx(J_R * 2 * 30.0 / params.inertia[2], rel=1e-3)
+    assert extra > 0.0
+
+
+def test_rolling_with_net_rotor_momentum_pitches_the_body(make_sim: SimFactory, params: VehicleParams) -> None:
+    hover = params.hover_speed
+    # rotor_1 (left) above rotor_3 (right) by 2 d: roll +p. The clockwise pair at sqrt(w^2 + d^2)
+    # cancels the drag's yaw torque (sum s w^2 = 0), so no yaw rate couples p into q, while the
+    # rotors keep a net clockwise momentum (sum s w > 0).
+    d = 60.0
+    cw = float(np.hypot(hover, d))
+    cmd = np.array([cw, hover + d, cw, hover - d])
+    start = {"initial_position": (0.0, 0.0, 5.0), "initial_rotor_speed": hover}
+    plain, gyro = make_sim(**start), make_sim(**start, effects=(RotorInertia(params, J_R),))
+    plain.step(np.full(4, hover))
+    gyro.step(np.full(4, hover))
+    ixx, iyy, izz = params.inertia
+    predicted = 0.0  # the pitch rate the torque -p J_R sum(s w) gives, integrated along the way
+    for _ in range(50):  # 0.1 s
+        (p, _, r), r_plain = gyro.state.body_angular_velocity, plain.state.body_angular_velocity[2]
+        net = J_R * float(params.reaction_signs @ gyro.frame.motor_speeds)
+        # Plus Euler's p r (Izz - Ixx) / Iyy on the yaw rate the rotors' spin-up gave the body.
+        predicted += (-p * net + p * (r - r_plain) * (izz - ixx)) * 2e-3 / iyy
+        plain.step(cmd)
+        gyro.step(cmd)
+    p = gyro.state.body_angular_velocity[0]
+    dq = gyro.state.body_angular_velocity[1] - plain.state.body_angular_velocity[1]
+    assert p > 0.2 and net > 0.0
+    assert dq < 0.0 and dq == pytest.approx(predicted, rel=0.1)
+
+
+def test_outdoor_has_rotor_inertia_and_none_is_off(params: VehicleParams) -> None:
+    outdoor = make_effects(load_aero("outdoor"), params, np.random.default_rng(0))
+    inertia = [e for e in outdoor if isinstance(e, RotorInertia)]
+    assert len(inertia) == 1 and inertia[0].inertia == pytest.approx(7.66875e-6)
+    assert not load_aero("none").rotor_inertia.enabled

@@ -15,8 +15,16 @@ import yaml
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
-from quad_sim.aero import BodyDrag, EffectKind, GroundEffect, RotorDrag
-from quad_sim.aero_config import AeroConfig, WindParams, aero_from_mapping, load_aero, make_effects
+from quad_sim.aero import BodyDrag, EffectKind, GroundEffect, RotorDrag, RotorInertia
+from quad_sim.aero_config import (
+    ROTORS_HUMMINGBIRD_ROTOR_INERTIA,
+    AeroConfig,
+    RotorInertiaParams,
+    WindParams,
+    aero_from_mapping,
+    load_aero,
+    make_effects,
+)
 from quad_sim.errors import SimConfigError
 
 OUTDOOR = yaml.safe_load(resolve("aero", "outdoor").read_text(encoding="utf-8"))
@@ -65,9 +73,14 @@ def test_none_is_all_off_and_builds_no_effects(params: VehicleParams) -> None:
 def test_outdoor_builds_every_effect_in_a_fixed_order(params: VehicleParams) -> None:
     rng = np.random.default_rng(4)
     effects = make_effects(load_aero("outdoor"), params, rng)
-    assert [e.kind for e in effects] == [EffectKind.ROTOR_DRAG, EffectKind.BODY_DRAG, EffectKind.GROUND_EFFECT]
+    assert [e.kind for e in effects] == [
+        EffectKind.ROTOR_DRAG,
+        EffectKind.BODY_DRAG,
+        EffectKind.GROUND_EFFECT,
+        EffectKind.ROTOR_INERTIA,
+    ]
     assert isinstance(effects[0], RotorDrag) and isinstance(effects[1], BodyDrag)
-    assert isinstance(effects[2], GroundEffect)
+    assert isinstance(effects[2], GroundEffect) and isinstance(effects[3], RotorInertia)
     assert rng.bit_generator.state != np.random.default_rng(4).bit_generator.state  # the gust drew its start
 
 
@@ -188,3 +201,21 @@ def test_records_validate_without_a_file() -> None:
             cfg.wind,
         )
     assert aero_from_mapping(OUTDOOR) == cfg  # source is not part of equality
+
+
+def test_rotor_inertia_section() -> None:
+    cfg = load_aero("outdoor")
+    assert cfg.rotor_inertia.enabled and cfg.rotor_inertia.inertia == pytest.approx(ROTORS_HUMMINGBIRD_ROTOR_INERTIA)
+    grams = aero_from_mapping(variant("rotor_inertia", "inertia", {"value": 76.6875, "unit": "g cm^2"}))
+    assert grams.rotor_inertia.inertia == pytest.approx(7.66875e-6)
+
+
+def test_rotor_inertia_errors(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"bad\.yaml: rotor_inertia\.inertia = -1e-06 is out of range"):
+        load_aero(write(tmp_path, variant("rotor_inertia", "inertia", {"value": -1e-6, "unit": "kg m^2"})))
+    data = copy.deepcopy(OUTDOOR)
+    del data["rotor_inertia"]
+    with pytest.raises(ConfigError, match=r"bad\.yaml: missing key 'rotor_inertia'"):
+        load_aero(write(tmp_path, data))
+    with pytest.raises(SimConfigError, match=r"inertia = nan is out of range"):
+        RotorInertiaParams(True, math.nan)

@@ -105,6 +105,7 @@ def test_terminal_speed_at_a_constant_tilt(params: VehicleParams) -> None:
         cfg,
         wind=dataclasses.replace(cfg.wind, enabled=False),
         ground_effect=dataclasses.replace(cfg.ground_effect, enabled=False),
+        rotor_inertia=dataclasses.replace(cfg.rotor_inertia, enabled=False),
     )
     effects = make_effects(cfg, params, np.random.default_rng(0))
     assert {type(e) for e in effects} == {RotorDrag, BodyDrag}

@@ -21,6 +21,13 @@ Models and sources:
 - GroundEffect: Cheeseman & Bennett, "The effect of the ground on a helicopter rotor in forward
   flight", ARC R&M 3021 (1955): T_IGE / T_OGE = 1 / (1 - (R / (4 z))^2) for a rotor of radius R at
   height z, per rotor, clipped to max_ratio (the formula is singular at z = R / 4).
+- RotorInertia: the rotors as spinning discs of inertia J_r about body z, which the rigid-body
+  backends do not model (they see one body). Rotor i spins with angular velocity -s_i w_i z
+  (s_i = VehicleParams.reaction_signs, +1 clockwise seen from above, whose spin vector points
+  down), so the rotors carry H = -J_r sum(s_i w_i) z relative to the body, and Euler's equations
+  gain -omega x H - dH/dt: tau = omega x (J_r sum(s_i w_i) z) + J_r sum(s_i dw_i/dt) z. (Written
+  with a spin sign that is +1 counter-clockwise, as many texts do, both terms carry a minus.)
+  Spinning a clockwise rotor up therefore yaws the body the way its drag reaction does.
 - Wind: a uniform world-frame air velocity, mean plus a first-order Gauss-Markov gust per axis
   (the one-pole approximation of a Dryden spectrum), sampled exactly at the query times.
 
@@ -48,6 +55,7 @@ class EffectKind(enum.Enum):
     ROTOR_DRAG = "rotor_drag"
     BODY_DRAG = "body_drag"
     GROUND_EFFECT = "ground_effect"
+    ROTOR_INERTIA = "rotor_inertia"
 
 
 class Effect(Protocol):
@@ -237,3 +245,45 @@ class GroundEffect:
         forces = np.zeros((extra.size, 3))
         forces[:, 2] = extra
         return forces.sum(axis=0), _cross(self._r, forces).sum(axis=0)
+
+
+class RotorInertia:
+    """Gyroscopic and spin-up torques of the rotors (see the module docstring); no force.
+
+    inertia J_r, kg m^2, of one rotor (with whatever spins with it) about its axis. dw/dt is the
+    backward difference of the speeds between two queries, (w - w_prev) / (t - t_prev): the
+    simulator queries once per physics step with the speeds the motors reach in that step. A
+    query at the previous query's time keeps the previous dw/dt and does not difference again. The first
+    query, and any query at an earlier time than the previous (the simulator was reset), has no
+    previous speeds: it takes dw/dt = 0 and only stores the speeds, so the one physics step after
+    a reset misses its spin-up impulse J_r sum(s_i dw_i) (the motor's first step from the held speed).
+    A reset after exactly one step (whose query was at t = 0) looks like a repeat of that query; build
+    a new effect (aero_config.make_effects) for a run that must be exact from its first step.
+    """
+
+    kind = EffectKind.ROTOR_INERTIA
+
+    def __init__(self, params: VehicleParams, inertia: float) -> None:
+        if not (math.isfinite(inertia) and inertia >= 0.0):
+            raise SimConfigError(f"rotor_inertia inertia: expected a finite number >= 0 kg m^2, got {inertia!r}")
+        self._inertia = float(inertia)
+        self._signs = params.reaction_signs
+        self._time: float | None = None
+        self._speeds = np.zeros(len(params.rotors))
+        self._spin_up = 0.0  # J_r sum(s_i dw_i/dt) of the last query, N m
+
+    @property
+    def inertia(self) -> float:
+        return self._inertia
+
+    def loads(self, state: RigidBodyState, rotor_speeds: np.ndarray, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+        w = np.asarray(rotor_speeds, dtype=float)
+        if self._time is None or time_s < self._time:
+            self._spin_up = 0.0
+        elif time_s > self._time:
+            self._spin_up = self._inertia * float(self._signs @ (w - self._speeds)) / (time_s - self._time)
+        self._time, self._speeds = time_s, w.copy()
+        momentum = self._inertia * float(self._signs @ w)  # minus the rotors' angular momentum along body z
+        p, q, _ = state.body_angular_velocity
+        # omega x (momentum z) = (q momentum, -p momentum, 0).
+        return np.zeros(3), np.array([q * momentum, -p * momentum, self._spin_up])

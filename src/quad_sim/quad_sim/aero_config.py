@@ -23,7 +23,7 @@ from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import DIMENSIONS, quantity, read_yaml
 
-from .aero import BodyDrag, Effect, GroundEffect, GustyWind, RotorDrag, StillAir, WindField
+from .aero import BodyDrag, Effect, GroundEffect, GustyWind, RotorDrag, RotorInertia, StillAir, WindField
 from .errors import SimConfigError
 
 if TYPE_CHECKING:
@@ -102,6 +102,24 @@ class GroundEffectParams:
         _check("max_ratio", self.max_ratio, math.isfinite(self.max_ratio) and 1.0 <= self.max_ratio <= 10.0, "[1, 10]")
 
 
+# RotorS rotors_description/urdf/hummingbird.xacro: one rotor is a box of mass_rotor 0.009 kg,
+# radius_rotor 0.1 m long, 0.015 m wide, so J_r = m (0.1^2 + 0.015^2) / 12. RotorS multiplies the
+# mass by rotor_velocity_slowdown_sim = 10 because its Gazebo joints spin 10x slower; here the
+# rotors spin at their real speed, so the factor is left out.
+ROTORS_HUMMINGBIRD_ROTOR_INERTIA = 0.009 * (0.1**2 + 0.015**2) / 12.0  # kg m^2, 7.67e-6
+
+
+@dataclass(frozen=True)
+class RotorInertiaParams:
+    """Gyroscopic and spin-up torques of the rotors; see aero.RotorInertia."""
+
+    enabled: bool
+    inertia: float  # kg m^2, one rotor about its axis
+
+    def __post_init__(self) -> None:
+        _non_negative("inertia", self.inertia, "kg m^2")
+
+
 @dataclass(frozen=True)
 class WindParams:
     """World-frame (ENU) wind: mean plus a Gauss-Markov gust per axis; see aero.GustyWind."""
@@ -124,6 +142,8 @@ class AeroConfig:
     body_drag: BodyDragParams
     ground_effect: GroundEffectParams
     wind: WindParams
+    # A default, so that records built in code before this effect existed still build (off).
+    rotor_inertia: RotorInertiaParams = RotorInertiaParams(False, ROTORS_HUMMINGBIRD_ROTOR_INERTIA)
     source: str = field(default="<memory>", compare=False)
 
     def __post_init__(self) -> None:
@@ -136,7 +156,12 @@ class AeroConfig:
 
     @property
     def any_enabled(self) -> bool:
-        return self.rotor_drag.enabled or self.body_drag.enabled or self.ground_effect.enabled
+        return (
+            self.rotor_drag.enabled
+            or self.body_drag.enabled
+            or self.ground_effect.enabled
+            or self.rotor_inertia.enabled
+        )
 
 
 # Per section: key -> (dimension, length); dimension None is a bool, length 3 a vector.
@@ -154,8 +179,9 @@ _SECTIONS: dict[str, dict[str, tuple[str | None, int]]] = {
         "gust_std": ("velocity", 3),
         "gust_correlation_time": ("time", 3),
     },
+    "rotor_inertia": {"enabled": (None, 1), "inertia": ("inertia", 1)},
 }
-_Record = TypeVar("_Record", RotorDragParams, BodyDragParams, GroundEffectParams, WindParams)
+_Record = TypeVar("_Record", RotorDragParams, BodyDragParams, GroundEffectParams, WindParams, RotorInertiaParams)
 _TOP_KEYS = {"name", *_SECTIONS}
 
 
@@ -177,6 +203,7 @@ def aero_from_mapping(data: Any, *, source: str = "<memory>") -> AeroConfig:
             body_drag=_section(data["body_drag"], "body_drag", BodyDragParams, source),
             ground_effect=_section(data["ground_effect"], "ground_effect", GroundEffectParams, source),
             wind=_section(data["wind"], "wind", WindParams, source),
+            rotor_inertia=_section(data["rotor_inertia"], "rotor_inertia", RotorInertiaParams, source),
             source=source,
         )
     except SimConfigError as exc:
@@ -184,7 +211,8 @@ def aero_from_mapping(data: Any, *, source: str = "<memory>") -> AeroConfig:
 
 
 def make_effects(config: AeroConfig, params: VehicleParams, rng: np.random.Generator) -> tuple[Effect, ...]:
-    """The enabled effects in a fixed order (rotor drag, body drag, ground effect); () when all are off.
+    """The enabled effects in a fixed order (rotor drag, body drag, ground effect, rotor inertia); () when all
+    are off. Rotor inertia keeps state (the previous rotor speeds): build new effects for each simulator.
 
     Draws from `rng` only when the wind is on (its gusts); give it a generator of its own (e.g. a
     spawned child of the run's SeedSequence) so that switching wind on or off does not shift other
@@ -202,6 +230,8 @@ def make_effects(config: AeroConfig, params: VehicleParams, rng: np.random.Gener
         effects.append(BodyDrag(config.body_drag.linear, config.body_drag.quadratic, wind))
     if config.ground_effect.enabled:
         effects.append(GroundEffect(params, config.ground_effect.max_ratio))
+    if config.rotor_inertia.enabled:
+        effects.append(RotorInertia(params, config.rotor_inertia.inertia))
     return tuple(effects)
 
 
