@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
+from bagsupport import topic_digests
 from rosharness import fresh_domain
 
 pytestmark = pytest.mark.integration
@@ -25,21 +24,7 @@ def fly(out: Path, seed: int) -> None:
 
 
 def digests(bag: Path) -> dict[str, str]:
-    """SHA-256 of every topic's message bytes in order, read with the mcap library.
-
-    How often the simulator re-sends step 0 while discovery completes depends on
-    the wall clock, so a message whose bytes equal the previous one on its topic
-    (a re-send) is left out; everything else must match bit for bit.
-    """
-    hashes: dict[str, hashlib._Hash] = {}
-    last: dict[str, bytes] = {}
-    with next(bag.glob("*.mcap")).open("rb") as f:
-        for _, channel, message in make_reader(f).iter_messages():
-            if last.get(channel.topic) == message.data:
-                continue
-            last[channel.topic] = message.data
-            hashes.setdefault(channel.topic, hashlib.sha256()).update(message.data)
-    return {topic: h.hexdigest() for topic, h in sorted(hashes.items())}
+    return topic_digests(bag)
 
 
 @pytest.fixture(scope="module")

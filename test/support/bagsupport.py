@@ -144,3 +144,23 @@ def write_bag(path: Path, *, steps: int, period_ns: int = 10_000_000, topics: Se
         for t in topics:
             writer.write(conns[t], START_NS + i * period_ns, serialize_message(KNOWN[t](i)))
     writer.close()
+
+
+def topic_digests(bag_dir: Path) -> dict[str, str]:
+    """SHA-256 of every topic's message bytes in order, read with the mcap library.
+
+    How often the simulator re-sends step 0 while discovery completes depends on the
+    wall clock, so a message whose bytes equal the previous one on its topic (a
+    re-send) is left out; everything else must match bit for bit.
+    """
+    import hashlib
+
+    hashes: dict[str, Any] = {}
+    last: dict[str, bytes] = {}
+    with next(bag_dir.glob("*.mcap")).open("rb") as f:
+        for _, channel, message in make_reader(f).iter_messages():
+            if last.get(channel.topic) == message.data:
+                continue
+            last[channel.topic] = message.data
+            hashes.setdefault(channel.topic, hashlib.sha256()).update(message.data)
+    return {topic: h.hexdigest() for topic, h in sorted(hashes.items())}

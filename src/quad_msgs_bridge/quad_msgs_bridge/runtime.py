@@ -150,7 +150,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     finally:
         try:
             if node is not None:
-                _flush_publishers(node)
+                flush_publishers(node)
                 node.destroy_node()
         except KeyboardInterrupt:
             pass  # a second Ctrl-C: leave without waiting
@@ -186,7 +186,7 @@ def watch_parent(env: MutableMapping[str, str] = os.environ, *, period: float = 
     return thread
 
 
-def _flush_publishers(node: Node, budget: float = 2.0) -> None:
+def flush_publishers(node: Node, budget: float = 2.0) -> None:
     """Let readers acknowledge what this node published last, before its writers go away.
 
     Bounded in total: a reader that is itself shutting down may never answer.

@@ -9,11 +9,13 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
@@ -33,6 +35,7 @@ from quad_msgs_bridge.vehicle import load_vehicle
 
 from ..sim_settings import TimeoutPolicy
 from .bag.recorder import Recorder
+from .composed import ComposedGraph, write_params_file
 from .diagnose import Stall, find_stall
 from .errors import CliError
 from .graph import Graph, NodeSpec
@@ -116,6 +119,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
     parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
+    parser.add_argument(
+        "--composed",
+        action="store_true",
+        help="run every node in this process on one executor (same nodes, parameters and topics)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -150,10 +158,15 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
     if args.params_file:
         pid["params_file"] = str(args.params_file)
     return [
-        NodeSpec("sim_node", "quad_sim.sim_node", sim),
-        NodeSpec("filter_node", "quad_controller.filter_node", dict(common)),
-        NodeSpec("pid_node", "quad_controller.pid_node", pid),
-        NodeSpec("setpoint_node", "quad_controller.setpoint_node", {**common, "scenario": str(scenario_path)}),
+        NodeSpec("sim_node", "quad_sim.sim_node", sim, "SimNode"),
+        NodeSpec("filter_node", "quad_controller.filter_node", dict(common), "FilterNode"),
+        NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode"),
+        NodeSpec(
+            "setpoint_node",
+            "quad_controller.setpoint_node",
+            {**common, "scenario": str(scenario_path)},
+            "SetpointNode",
+        ),
     ]
 
 
@@ -171,6 +184,7 @@ class Outcome:
     failure: CliError | None = None
     stall: Stall | None = None  # a controller_timeout: who stopped answering
     reported: int = 0  # events printed so far
+    node_codes: dict[str, int | None] = field(default_factory=dict)  # --composed: as processes would exit
 
     @property
     def status(self) -> str:
@@ -210,9 +224,15 @@ def _fly(
         args,
         force=True,
     )
-    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    ros_args = ["quadsim"]
+    if args.composed:
+        # One section per node, as ros2 launch hands out parameters; kept with the run.
+        ros_args += ["--ros-args", "--params-file", str(write_params_file(specs, out / "params.yaml"))]
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
     monitor = Monitor()
-    executor = make_executor(ExecutorKind.SINGLE_THREADED)
+    # Composed, the chain's own nodes share this executor: QUADSIM_EXECUTOR picks it (as for a node).
+    kind = ExecutorKind(os.environ.get("QUADSIM_EXECUTOR", "events")) if args.composed else ExecutorKind.SINGLE_THREADED
+    executor = make_executor(kind)
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
     recorder = None if args.no_record else Recorder(monitor, out / "bag", log=None)
@@ -221,12 +241,16 @@ def _fly(
         return monitor.received + (recorder.message_count if recorder is not None else 0)
 
     outcome = Outcome()
-    graph = Graph(specs, log_dir=out / "logs")
+    graph = None if args.composed else Graph(specs, log_dir=out / "logs")
     started = time.monotonic()
     try:
-        with graph:
-            _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
-            _watch(graph, monitor, executor, duration, args, received, outcome, ctrl_c)
+        if graph is None:
+            _say(f"flying {scenario.name!r} for {duration:g} s of sim time, every node in this process", args)
+            _fly_composed(specs, monitor, executor, duration, args, received, outcome, ctrl_c)
+        else:
+            with graph:
+                _say(f"flying {scenario.name!r} for {duration:g} s of sim time; logs in {out / 'logs'}", args)
+                _watch(graph, monitor, executor, duration, args, received, outcome, ctrl_c)
     except KeyboardInterrupt:
         # At any moment: starting, flying or stopping; the graph has stopped every node.
         outcome.interrupted = True
@@ -235,8 +259,9 @@ def _fly(
         outcome.failure = exc
     finally:
         try:
-            # The nodes flushed to us on their way out: take what is still in flight.
-            _drain(executor, received, quiet_for=0.3)
+            if graph is not None:  # composed, this was done while the nodes still existed
+                # The nodes flushed to us on their way out: take what is still in flight.
+                _drain(executor, received, quiet_for=0.3)
         except KeyboardInterrupt:
             outcome.interrupted = True
         if recorder is not None:
@@ -256,7 +281,8 @@ def _fly(
         "failure": str(outcome.failure) if outcome.failure else None,
         "stall": outcome.stall.describe() if outcome.stall else None,
         "events": [{"stamp": e.stamp_ns / 1e9, "name": e.name, "message": e.message} for e in monitor.events],
-        "node_exit_codes": graph.exit_codes(),
+        "composed": bool(args.composed),
+        "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
     }
     try:
@@ -319,17 +345,8 @@ def _watch(
             _drain(executor, received)
             _progress(monitor, duration, args, end="\n")
             _report_events(monitor, args, outcome)
-        if code == EXIT_OK:
+            _sim_ended(code, monitor, outcome)
             return
-        if code == EXIT_LOCKSTEP_TIMEOUT:
-            stall = outcome.stall or _find_stall(monitor, None)
-            what = stall.describe() if stall else "the simulator timed out waiting"
-            message = f"{what}; the simulator stopped the run (on_timeout=stop)"
-            raise CliError(message, code, status="controller_timeout")
-        if code == EXIT_VEHICLE_EVENT:
-            last = monitor.events[-1] if monitor.events else None
-            status = last.name if last else "vehicle_event"
-            raise CliError(f"the run ended on {last.message if last else 'a vehicle event'}", code, status=status)
         dead = graph.exited()
         if dead:
             r = dead[0]
@@ -341,6 +358,52 @@ def _watch(
         if now - last_print >= 0.5:
             last_print = now
             _progress(monitor, duration, args)
+
+
+def _sim_ended(code: int, monitor: Monitor, outcome: Outcome) -> None:
+    """Raise the CliError that says how the simulator ended its run (nothing for a clean end)."""
+    if code == EXIT_LOCKSTEP_TIMEOUT:
+        stall = outcome.stall or _find_stall(monitor, None)
+        what = stall.describe() if stall else "the simulator timed out waiting"
+        raise CliError(f"{what}; the simulator stopped the run (on_timeout=stop)", code, status="controller_timeout")
+    if code == EXIT_VEHICLE_EVENT:
+        last = monitor.events[-1] if monitor.events else None
+        status = last.name if last else "vehicle_event"
+        raise CliError(f"the run ended on {last.message if last else 'a vehicle event'}", code, status=status)
+
+
+def _fly_composed(
+    specs: list[NodeSpec],
+    monitor: Monitor,
+    executor: Executor,
+    duration: float,
+    args: argparse.Namespace,
+    received: Callable[[], int],
+    outcome: Outcome,
+    ctrl_c: CtrlC,
+) -> None:
+    """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it."""
+
+    def report() -> None:
+        _report_events(monitor, args, outcome)
+        _progress(monitor, duration, args)
+
+    timer = monitor.create_timer(0.5, report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+    try:
+        with ComposedGraph(specs, executor) as graph:
+            result = graph.run(ctrl_c.event)
+            outcome.node_codes = {spec.name: 0 for spec in specs}
+            outcome.node_codes["sim_node"] = result.code
+            # While the nodes exist (the executor may hold their events), and after a Ctrl-C too.
+            _drain(executor, received)
+            ctrl_c.check()  # a Ctrl-C ended the simulator's loop early
+    finally:
+        monitor.destroy_timer(timer)
+    _progress(monitor, duration, args, end="\n")
+    _report_events(monitor, args, outcome)
+    _sim_ended(result.code, monitor, outcome)
+    if result.code != EXIT_OK:
+        raise CliError(f"sim_node ended with code {result.code}: {result.message}", 1, status="node_died")
 
 
 def _report_events(monitor: Monitor, args: argparse.Namespace, outcome: Outcome) -> None:

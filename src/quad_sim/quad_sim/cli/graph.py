@@ -27,6 +27,7 @@ class NodeSpec:
     name: str
     module: str  # python -m target; the same code that lib/<package>/<name> runs
     parameters: Mapping[str, object] = field(default_factory=dict)
+    node_class: str = ""  # the Node subclass in module, for running it in-process (fly --composed)
 
 
 def ros_value(value: object) -> str:

@@ -10,6 +10,7 @@ who does not want to wait.
 from __future__ import annotations
 
 import signal
+import threading
 from types import FrameType, TracebackType
 from typing import Any
 
@@ -17,6 +18,7 @@ from typing import Any
 class CtrlC:
     def __init__(self) -> None:
         self.requested = False
+        self.event = threading.Event()  # the same request, for a loop that takes an Event (Runnable.run)
         self._previous: Any = None
 
     def __enter__(self) -> CtrlC:
@@ -30,6 +32,7 @@ class CtrlC:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
+        self.event.set()
 
     def check(self) -> None:
         """Raise KeyboardInterrupt here, at a point of the caller's choosing, if Ctrl-C was pressed."""

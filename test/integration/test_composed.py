@@ -1,0 +1,67 @@
+"""``fly --composed`` runs the same nodes in one process: the messages must be the multi-process run's."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from bagsupport import topic_digests
+from rosharness import fresh_domain
+
+pytestmark = pytest.mark.integration
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+
+
+def fly(out: Path, *extra: str) -> dict[str, object]:
+    args = [QUADSIM, "fly", "--duration", "2", "--out", str(out), "--quiet", "--no-plot"]
+    args += ["--gyro-noise", "0.01", "--accel-noise", "0.05", "--seed", "3", *extra]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    summary: dict[str, object] = json.loads((out / "summary.json").read_text())
+    return summary
+
+
+def test_composed_gives_the_multi_process_messages_byte_for_byte(tmp_path: Path) -> None:
+    separate = fly(tmp_path / "separate")
+    fresh_domain()  # the second run must not see the first one's endpoints while their leases last
+    composed = fly(tmp_path / "composed", "--composed")
+    assert separate["composed"] is False and composed["composed"] is True
+    assert composed["node_exit_codes"] == {"sim_node": 0, "filter_node": 0, "pid_node": 0, "setpoint_node": 0}
+    assert (tmp_path / "composed" / "params.yaml").is_file()
+    assert not (tmp_path / "composed" / "logs").exists()  # one process: its output is fly's
+    a, b = topic_digests(tmp_path / "separate" / "bag"), topic_digests(tmp_path / "composed" / "bag")
+    assert len(a) == 7
+    assert a == b
+    assert composed["steps"] == separate["steps"] == 2 * 500 + 1
+
+
+def test_ctrl_c_stops_a_composed_run_and_keeps_every_message(tmp_path: Path) -> None:
+    import ast
+    import signal
+    import time
+
+    from bagsupport import read_mcap
+    from flyprocs import FlyRun, tagged
+
+    run = FlyRun(tmp_path, ("--composed", "--duration", "30", "--no-plot")).start()
+    try:
+        time.sleep(6.0)  # start-up is 1-2 s: the run is well under way
+        assert run.proc.poll() is None, run.proc.communicate()
+        run.proc.send_signal(signal.SIGINT)
+        assert run.wait(120) == 130, run.stderr
+    finally:
+        run.kill_all()
+    assert "Traceback" not in run.stderr
+    lines = [line for line in run.stderr.splitlines() if "published {" in line]
+    assert lines, run.stderr
+    published = ast.literal_eval(lines[-1].split("published ", 1)[1])
+    counts = read_mcap(next((tmp_path / "bag").glob("*.mcap"))).counts
+    for topic, n in published.items():
+        assert counts.get("/" + topic.lstrip("/"), 0) == n, (topic, counts, published)
+    assert counts["/clock"] > 500
+    assert not tagged(run.tag)
