@@ -8,11 +8,12 @@ VENV_STAMP := $(VENV)/.installed
 WS_STAMP   := ros_ws/install/.built
 FLY_ARGS   ?=
 PYTEST_ARGS ?=
+BENCH_ARGS ?=
 
 # DDS stays on loopback unless the caller chose otherwise (DESIGN.md pitfall 10).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup fly test lint typecheck pytest clean
+.PHONY: setup fly test bench lint typecheck pytest clean
 
 setup: $(WS_STAMP)
 
@@ -32,6 +33,10 @@ $(WS_STAMP): $(VENV_STAMP) $(wildcard $(addsuffix /package.xml,$(PKGS)) $(addsuf
 
 fly: setup
 	$(BIN)/quadsim fly $(FLY_ARGS)
+
+# A few minutes: writes docs/benchmarks.md and docs/benchmarks.json.
+bench: setup
+	$(BIN)/quadsim bench $(BENCH_ARGS)
 
 lint: setup
 	$(BIN)/ruff check src test

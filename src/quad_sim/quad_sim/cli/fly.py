@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import sys
 import time
 from collections.abc import Callable
@@ -282,6 +283,7 @@ def _fly(
         "stall": outcome.stall.describe() if outcome.stall else None,
         "events": [{"stamp": e.stamp_ns / 1e9, "name": e.name, "message": e.message} for e in monitor.events],
         "composed": bool(args.composed),
+        "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
     }
@@ -357,7 +359,15 @@ def _watch(
             )
         if now - last_print >= 0.5:
             last_print = now
+            graph.sample_memory()
             _progress(monitor, duration, args)
+
+
+def _peak_memory(graph: Graph | None) -> dict[str, float]:
+    """Peak resident memory per process of the run, MB, and their sum (an upper bound of the peak total)."""
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # kB on Linux
+    peaks = {"quadsim": own / 1024} | ({} if graph is None else {k: v / 1024 for k, v in graph.peak_kb.items()})
+    return peaks | {"total": sum(peaks.values())}
 
 
 def _sim_ended(code: int, monitor: Monitor, outcome: Outcome) -> None:

@@ -59,6 +59,17 @@ def graph_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     return env
 
 
+def peak_rss_kb(pid: int) -> int | None:
+    """VmHWM of a process from /proc, kB; None if it is gone (or this is not Linux)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
 @dataclass
 class Running:
     spec: NodeSpec
@@ -81,6 +92,7 @@ class Graph:
         self.log_dir = log_dir
         self.env = graph_env(env)
         self.running: list[Running] = []
+        self.peak_kb: dict[str, int] = {}  # see sample_memory
 
     def __enter__(self) -> Graph:
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -110,6 +122,13 @@ class Graph:
 
     def get(self, name: str) -> Running:
         return next(r for r in self.running if r.spec.name == name)
+
+    def sample_memory(self) -> None:
+        """Note each live node's peak resident memory (the kernel's VmHWM) while it still runs."""
+        for r in self.running:
+            kb = peak_rss_kb(r.process.pid) if r.process.poll() is None else None
+            if kb is not None:
+                self.peak_kb[r.spec.name] = max(kb, self.peak_kb.get(r.spec.name, 0))
 
     def exit_codes(self) -> dict[str, int | None]:
         """Each node's exit code (negative: the signal that ended it), None while it runs."""

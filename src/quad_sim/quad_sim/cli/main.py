@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from quad_msgs_bridge.errors import BridgeError
 from quad_msgs_bridge.runtime import localhost_default
 
-from . import bag, fly, node, param, plot, render, run, topic, validate
+from . import bag, bench, fly, node, param, plot, render, run, topic, validate
 from .errors import CliError
 
 Verb = Callable[[argparse.Namespace], int]
@@ -22,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("fly", fly, "fly a scenario over the node graph and write summary.json"),
         ("run", run, "run a package's executable, like ros2 run"),
         ("validate", validate, "compare the PyBullet world with the RK4 reference model"),
+        ("bench", bench, "measure the simulator and the graph; write docs/benchmarks.md"),
     ):
         sub = verbs.add_parser(name, help=text, description=text)
         module.add_arguments(sub)

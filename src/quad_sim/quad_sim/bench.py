@@ -1,0 +1,206 @@
+"""Benchmarks of the simulator and the graph, measured in one run and repeated (``quadsim bench``).
+
+Each measurement is a rate taken within one run (steps per wall second, sim seconds per wall
+second); repeats give median, min and max. Nothing here asserts a speed: the targets are
+compared in the report, never in a test (timings on shared machines are noisy).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.vehicle import load_vehicle
+
+from .backend import BackendKind, make_backend
+from .imu_noise import ImuNoise
+from .sensor_config import load_sensors
+from .sensors import IdealNoise, NoiseModel
+from .simulator import Simulator
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+PER_STEP = re.compile(r"per step: physics (\d+) us, publish (\d+) us, wait (\d+) us")
+
+
+@dataclass(frozen=True)
+class Stat:
+    median: float
+    min: float
+    max: float
+    n: int
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Stat:
+        if not values:
+            raise ValueError("no values to summarise")
+        return cls(float(statistics.median(values)), float(min(values)), float(max(values)), len(values))
+
+    def text(self, digits: int = 2) -> str:
+        return f"{self.median:.{digits}f} ({self.min:.{digits}f} - {self.max:.{digits}f}, n={self.n})"
+
+
+# -- physics alone ----------------------------------------------------------------------
+
+
+def _rate(step: Callable[[], object], *, seconds: float, per_call: int) -> float:
+    """Calls of ``step`` for about ``seconds`` wall seconds; physics steps per second."""
+    step()  # warm up (first-call allocations)
+    n, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds:
+        for _ in range(50):
+            step()
+        n += 50
+    return n * per_call / elapsed
+
+
+def simulator_steps_per_second(*, noise: str = "ideal", seconds: float = 1.0) -> float:
+    """Physics steps per second of the world with the motor model and the IMU, no ROS (1 kHz / 500 Hz)."""
+    params = load_vehicle(default_vehicle())
+    model: NoiseModel = IdealNoise()
+    if noise != "ideal":
+        model = ImuNoise(load_sensors(noise).imu, np.random.default_rng(0))
+    sim = Simulator(
+        params,
+        backend=make_backend(BackendKind.PYBULLET, params, dt=1e-3),
+        initial_position=(0.0, 0.0, 1.0),
+        initial_rotor_speed=params.hover_speed,
+        noise=model,
+    )
+    hover = np.full(4, params.hover_speed)
+    try:
+        return _rate(lambda: sim.step(hover), seconds=seconds, per_call=sim.substeps)
+    finally:
+        sim.close()
+
+
+def bare_pybullet_steps_per_second(*, seconds: float = 1.0) -> float:
+    """stepSimulation alone on the same body and plane: the floor the simulator cannot go below."""
+    import pybullet as p
+
+    params = load_vehicle(default_vehicle())
+    backend = make_backend(BackendKind.PYBULLET, params, dt=1e-3)
+    client = backend._client  # type: ignore[attr-defined]  # the one client the backend owns
+    try:
+        return _rate(lambda: p.stepSimulation(physicsClientId=client), seconds=seconds, per_call=1)
+    finally:
+        backend.close()
+
+
+def rotorpy_steps_per_second(*, seconds: float = 1.0) -> float | None:
+    """RotorPy's Hummingbird at the same 1 ms step, when RotorPy is installed; None otherwise."""
+    try:
+        from rotorpy.vehicles.hummingbird_params import quad_params
+        from rotorpy.vehicles.multirotor import Multirotor
+    except ImportError:
+        return None
+    vehicle = Multirotor(quad_params)
+    state = dict(vehicle.initial_state)
+    command = {"cmd_motor_speeds": [quad_params["rotor_speed_max"] * 0.6] * 4}
+
+    def step() -> None:
+        nonlocal state
+        state = vehicle.step(state, command, 1e-3)
+
+    return _rate(step, seconds=seconds, per_call=1)
+
+
+# -- the graph -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FlyRun:
+    real_time_factor: float
+    startup_time: float | None
+    peak_memory_mb: float | None
+    physics_us: float | None
+    publish_us: float | None
+    wait_us: float | None
+
+
+def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | None = None) -> FlyRun:
+    """One ``quadsim fly`` of the paper's test; its summary and the simulator's per-step split."""
+    with tempfile.TemporaryDirectory(prefix="quadsim-bench-") as tmp:
+        out = Path(tmp) / "run"
+        args = [QUADSIM, "fly", "--duration", f"{duration:g}", "--out", str(out), "--quiet", "--no-plot", *extra]
+        proc = subprocess.run(args, capture_output=True, text=True, env=env or dict(os.environ), timeout=1800)
+        if proc.returncode != 0:
+            raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}:\n{proc.stderr[-2000:]}")
+        summary = json.loads((out / "summary.json").read_text())
+        log = out / "logs" / "sim_node.log"
+        text = log.read_text() if log.exists() else proc.stderr  # composed: the simulator logs to fly's stderr
+    split = PER_STEP.search(text)
+    physics, publish, wait = (float(x) for x in split.groups()) if split else (None, None, None)
+    return FlyRun(
+        real_time_factor=float(summary["real_time_factor"]),
+        startup_time=summary.get("startup_time"),
+        peak_memory_mb=(summary.get("peak_memory_mb") or {}).get("total"),
+        physics_us=physics,
+        publish_us=publish,
+        wait_us=wait,
+    )
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    measured: float | None
+    target: float
+    unit: str
+    why_missed: str  # what the docs say when the target is missed
+
+    @property
+    def met(self) -> bool | None:
+        return None if self.measured is None else self.measured >= self.target
+
+
+def machine() -> dict[str, str]:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+        mem_kb = next(
+            int(line.split()[1])
+            for line in Path("/proc/meminfo").read_text().splitlines()
+            if line.startswith("MemTotal")
+        )
+        memory = f"{mem_kb / 1024**2:.1f} GiB"
+    except (OSError, StopIteration, ValueError):
+        memory = "unknown"
+    from importlib.metadata import version
+
+    import pybullet  # noqa: F401 - its version is what we measured
+
+    return {
+        "cpu": cpu,
+        "cores": str(os.cpu_count()),
+        "memory": memory,
+        "os": platform.platform(),
+        "python": platform.python_version(),
+        "pybullet": version("pybullet"),
+        "rclpy": version("ros-jazzy-rclpy"),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    }
+
+
+def to_json(obj: object) -> str:
+    def default(o: object) -> object:
+        if hasattr(o, "__dataclass_fields__"):
+            return asdict(o)  # type: ignore[call-overload]
+        raise TypeError(type(o).__name__)
+
+    return json.dumps(obj, indent=2, default=default)
