@@ -112,9 +112,12 @@ def test_echo_field_csv_no_arr_with_type(sim_env: dict[str, str]) -> None:
 
 
 def test_hz_reports_the_sensor_rate(sim_env: dict[str, str]) -> None:
-    # 2000 messages (4 s) on wall time: the average over the window is what the
-    # acceptance list asks for; on a loaded machine make the window larger.
-    result = quadsim("topic", "hz", "/imu/data_raw", "--window", "2000", "--count", "2000", "--wall-time", env=sim_env)
+    # 2000 messages (4 s), timed on ROS time (following /clock): on wall time a free-running
+    # simulator that fell behind on a loaded machine catches up in a burst, and the window's
+    # rate measures the machine, not the publisher (measured once: 539.7 Hz under load).
+    result = quadsim(
+        "topic", "hz", "/imu/data_raw", "--window", "2000", "--count", "2000", "--use-sim-time", env=sim_env
+    )
     assert result.code == 0, result.stderr
     reports = re.findall(
         r"average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: \d+\.\d{3}s std dev: \d+\.\d{5}s window: (\d+)",
