@@ -55,7 +55,7 @@ def fake_report() -> dict[str, object]:
         },
         "repeats": 5,
         "duration": 6.0,
-        "physics_steps_per_second": {"simulator, ideal IMU": stat, "RotorPy Multirotor.step": None},
+        "physics_steps_per_second": {"simulator, ADIS16448 IMU": stat, "RotorPy Multirotor.step": None},
         "graph": {
             m: {
                 "real_time_factor": stat,
@@ -78,7 +78,7 @@ def fake_report() -> dict[str, object]:
 def test_the_report_says_which_targets_are_missed_and_why() -> None:
     text = bench.render_markdown(fake_report())
     assert "Machine: Test CPU, 2 cores, 1 GiB" in text
-    assert "| simulator, ideal IMU | 2 (2 - 2) |" in text  # digits 0
+    assert "| simulator, ADIS16448 IMU | 2 (2 - 2) |" in text  # digits 0
     assert "| RotorPy Multirotor.step | not installed |" in text
     assert "| multi-process, recorder on | 2.00 (1.50 - 2.50) | - |" in text
     assert "| multi-process lockstep, recorder on | 2.00 | >= 3 x real time | no | each step crosses" in text

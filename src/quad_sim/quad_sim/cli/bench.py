@@ -100,7 +100,7 @@ def _median(report: dict[str, Any], mode: str, field: str = "real_time_factor") 
 
 
 def _targets(report: dict[str, Any], target: Any) -> list[Any]:
-    physics = report["physics_steps_per_second"].get("simulator, ideal IMU") or {}
+    physics = report["physics_steps_per_second"].get("simulator, ADIS16448 IMU") or {}
     on, off = _median(report, "multi-process, recorder on"), _median(report, "multi-process, recorder off")
     kept = None if on is None or off is None else on / off
     return [
