@@ -86,6 +86,24 @@ def simulator_steps_per_second(*, noise: str = "ideal", seconds: float = 1.0) ->
         sim.close()
 
 
+def vehicles_steps_per_second(n: int, *, seconds: float = 1.0) -> float:
+    """Physics steps per second of n hovering vehicles in one world (MultiSimulator), no ROS."""
+    from .multi_simulator import Formation, MultiSimulator, formation_positions
+
+    params = load_vehicle(default_vehicle())
+    sim = MultiSimulator(
+        params,
+        n,
+        initial_positions=formation_positions(n, Formation.GRID, 1.0, z=1.0),
+        initial_rotor_speed=params.hover_speed,
+    )
+    hover = [np.full(4, params.hover_speed)] * n
+    try:
+        return _rate(lambda: sim.step(hover), seconds=seconds, per_call=sim.substeps)
+    finally:
+        sim.close()
+
+
 def bare_pybullet_steps_per_second(*, seconds: float = 1.0) -> float:
     """stepSimulation alone on the same body and plane: the floor the simulator cannot go below."""
     import pybullet as p

@@ -54,6 +54,12 @@ def bench(args: argparse.Namespace) -> int:
         ),
         "bare PyBullet stepSimulation": lambda: core.bare_pybullet_steps_per_second(seconds=args.physics_seconds),
         "RotorPy Multirotor.step": lambda: core.rotorpy_steps_per_second(seconds=args.physics_seconds),
+        **{
+            f"{n} vehicles in one world, ideal IMUs": (
+                lambda n=n: core.vehicles_steps_per_second(n, seconds=args.physics_seconds)  # type: ignore[misc]
+            )
+            for n in (1, 4, 16)
+        },
     }
     for name, measure in cases.items():
         values = [measure() for _ in range(args.repeats)]
@@ -140,7 +146,8 @@ def _targets(report: dict[str, Any], target: Any) -> list[Any]:
             None,
             1.0,
             "x real time",
-            "several vehicles in one world are not implemented yet",
+            "several vehicles in one world exist without ROS (see the physics table: 16 vehicles run about 1x "
+            "real time before any message is sent), but sim_node and fly do not drive them yet",
         ),
     ]
 
