@@ -141,7 +141,9 @@ BAD_CASES = [
         id="negative-rate",
     ),
     pytest.param(
-        variant("gps", "rate", {"value": [5.0, 10.0], "unit": "Hz"}), r"gps\.rate: expected a number", id="list-extra"
+        variant("gps", "rate", {"value": [5.0, 10.0], "unit": "Hz"}),
+        r"gps\.rate: expected a single number, got a list",
+        id="list-extra",
     ),
     pytest.param(
         variant("gps", "vertical_noise", {"value": [5.0, 10.0], "unit": "m"}),

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +31,27 @@ DIMENSIONS: dict[str, dict[str, float]] = {
     "angle": {"rad": 1.0, "deg": math.pi / 180.0},
     "angular_rate": {"rad/s": 1.0, "deg/s": math.pi / 180.0, "RPM": _RPM},
     "velocity": {"m/s": 1.0},
+    "frequency": {"Hz": 1.0, "kHz": 1e3},
+    "pressure": {"Pa": 1.0, "hPa": 100.0, "mbar": 100.0, "kPa": 1e3},
+    # Sensor noise (config/sensors): densities and random walks per sqrt(Hz).
+    "gyro_noise_density": {
+        "rad/s/sqrt(Hz)": 1.0,
+        "deg/s/sqrt(Hz)": math.pi / 180.0,
+        "deg/h/sqrt(Hz)": math.pi / 180.0 / 3600.0,
+    },
+    "gyro_random_walk": {"rad/s^2/sqrt(Hz)": 1.0, "deg/s^2/sqrt(Hz)": math.pi / 180.0},
+    "accel_noise_density": {"m/s^2/sqrt(Hz)": 1.0, "mg/sqrt(Hz)": 9.80665e-3},
+    "accel_random_walk": {"m/s^3/sqrt(Hz)": 1.0},
+    # Aerodynamics (config/aero): drag coefficients.
+    "rotor_drag_coefficient": {"N/(m/s)/(rad/s)": 1.0, "kg/rad": 1.0, "N/(m/s)/RPM": 1.0 / _RPM},
+    "rolling_moment_coefficient": {"N m/(m/s)/(rad/s)": 1.0, "kg m/rad": 1.0},
+    "linear_drag": {"N/(m/s)": 1.0, "kg/s": 1.0},
+    "quadratic_drag": {"N/(m/s)^2": 1.0, "kg/m": 1.0},
 }
+# A key of a section table (read_section) that is a bool rather than a quantity.
+BOOL = "bool"
+# A key that is a plain number without a unit (a ratio).
+DIMENSIONLESS = "dimensionless"
 
 
 def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
@@ -90,3 +110,49 @@ def read_yaml(path: str | Path, kind: str) -> Any:
         # PyYAML's constructors let these through for scalars they cannot build:
         # 2020-13-01, !!float abc, !!int '', !!bool abc, !!timestamp abc, an int of 5000 digits.
         raise ConfigError(f"{path}: invalid YAML (cannot construct a value: {type(exc).__name__}: {exc})") from None
+
+
+def check_keys(node: Any, allowed: Iterable[str], where: str) -> None:
+    """``node`` is a mapping with exactly the ``allowed`` keys; ConfigError naming the first offender."""
+    allowed = set(allowed)
+    if not isinstance(node, Mapping):
+        raise ConfigError(f"{where} expected a mapping with the keys {', '.join(sorted(allowed))}, got {node!r}")
+    unknown = sorted(str(k) for k in set(node) - allowed)
+    if unknown:
+        raise ConfigError(f"{where} unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+    missing = sorted(allowed - set(node))
+    if missing:
+        raise ConfigError(f"{where} missing key {missing[0]!r}")
+
+
+def read_section(node: Any, table: Mapping[str, tuple[str, int]], where: str) -> dict[str, Any]:
+    """One section of a parameter file, by a table of key -> (dimension, length), to SI values.
+
+    The dimension is a key of DIMENSIONS, BOOL or DIMENSIONLESS; length 1 is a single number,
+    3 a vector given as a list (returned as a tuple). ``where`` is "<file>: <section>".
+    """
+    check_keys(node, table, f"{where}:")
+    values: dict[str, Any] = {}
+    for key, (dimension, length) in table.items():
+        here = f"{where}.{key}"
+        raw = node[key]
+        if dimension == BOOL:
+            if not isinstance(raw, bool):
+                raise ConfigError(f"{here}: expected true or false, got {raw!r}")
+            values[key] = raw
+            continue
+        if dimension == DIMENSIONLESS:
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                raise ConfigError(f"{here}: expected a plain number (dimensionless), got {raw!r}")
+            value: float | list[float] = _number(raw, where=here)
+        else:
+            value = quantity(raw, dimension, where=here)
+        if length == 1:
+            if isinstance(value, list):
+                raise ConfigError(f"{here}: expected a single number, got a list")
+            values[key] = value
+        elif not isinstance(value, list) or len(value) != length:
+            raise ConfigError(f"{here}: expected a list of {length} numbers [x, y, z], got {raw!r}")
+        else:
+            values[key] = tuple(value)
+    return values

@@ -1,9 +1,8 @@
 """Aerodynamic effects as one frozen, validated record from a YAML file, and the effects it builds.
 
 Files live in ``config/aero/`` (``none`` turns everything off, the default) and carry units like
-the vehicle files. units.py has velocities and times but no drag coefficients; those are
-converted here (``_EXTRA_UNITS``). Dimensionless keys (ground_effect.max_ratio) are plain numbers.
-Every field is SI afterwards.
+the vehicle files, read by units.read_section. Dimensionless keys (ground_effect.max_ratio)
+are plain numbers. Every field is SI afterwards.
 
 The records validate themselves (SimConfigError) so that effects can be configured without a
 file; the loader turns those errors into ConfigError naming the file and the key.
@@ -12,7 +11,6 @@ file; the loader turns those errors into ConfigError naming the file and the key
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -21,24 +19,13 @@ import numpy as np
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import DIMENSIONS, quantity, read_yaml
+from quad_msgs_bridge.units import BOOL, DIMENSIONLESS, check_keys, read_section, read_yaml
 
 from .aero import BodyDrag, Effect, GroundEffect, GustyWind, RotorDrag, RotorInertia, StillAir, WindField
 from .errors import SimConfigError
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
-
-_RPM = 2.0 * math.pi / 60.0  # rad/s per RPM
-
-# Dimensions units.py does not have (yet), with factors to SI.
-_EXTRA_UNITS: dict[str, dict[str, float]] = {
-    "rotor_drag_coefficient": {"N/(m/s)/(rad/s)": 1.0, "kg/rad": 1.0, "N/(m/s)/RPM": 1.0 / _RPM},
-    "rolling_moment_coefficient": {"N m/(m/s)/(rad/s)": 1.0, "kg m/rad": 1.0},
-    "linear_drag": {"N/(m/s)": 1.0, "kg/s": 1.0},
-    "quadratic_drag": {"N/(m/s)^2": 1.0, "kg/m": 1.0},
-}
-_DIMENSIONLESS = "dimensionless"
 
 Vec3 = tuple[float, float, float]
 
@@ -164,22 +151,22 @@ class AeroConfig:
         )
 
 
-# Per section: key -> (dimension, length); dimension None is a bool, length 3 a vector.
-_SECTIONS: dict[str, dict[str, tuple[str | None, int]]] = {
+# Per section: key -> (dimension, length), as units.read_section takes them.
+_SECTIONS: dict[str, dict[str, tuple[str, int]]] = {
     "rotor_drag": {
-        "enabled": (None, 1),
+        "enabled": (BOOL, 1),
         "coefficient": ("rotor_drag_coefficient", 1),
         "rolling_moment_coefficient": ("rolling_moment_coefficient", 1),
     },
-    "body_drag": {"enabled": (None, 1), "linear": ("linear_drag", 3), "quadratic": ("quadratic_drag", 3)},
-    "ground_effect": {"enabled": (None, 1), "max_ratio": (_DIMENSIONLESS, 1)},
+    "body_drag": {"enabled": (BOOL, 1), "linear": ("linear_drag", 3), "quadratic": ("quadratic_drag", 3)},
+    "ground_effect": {"enabled": (BOOL, 1), "max_ratio": (DIMENSIONLESS, 1)},
     "wind": {
-        "enabled": (None, 1),
+        "enabled": (BOOL, 1),
         "mean": ("velocity", 3),
         "gust_std": ("velocity", 3),
         "gust_correlation_time": ("time", 3),
     },
-    "rotor_inertia": {"enabled": (None, 1), "inertia": ("inertia", 1)},
+    "rotor_inertia": {"enabled": (BOOL, 1), "inertia": ("inertia", 1)},
 }
 _Record = TypeVar("_Record", RotorDragParams, BodyDragParams, GroundEffectParams, WindParams, RotorInertiaParams)
 _TOP_KEYS = {"name", *_SECTIONS}
@@ -192,7 +179,7 @@ def load_aero(name_or_path: str | Path) -> AeroConfig:
 
 
 def aero_from_mapping(data: Any, *, source: str = "<memory>") -> AeroConfig:
-    _keys(data, _TOP_KEYS, f"{source}:")
+    check_keys(data, _TOP_KEYS, f"{source}:")
     name = data["name"]
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
@@ -240,73 +227,9 @@ def load_effects(name_or_path: str | Path, params: VehicleParams, rng: np.random
     return make_effects(load_aero(name_or_path), params, rng)
 
 
-def _keys(node: Any, allowed: set[str], where: str) -> None:
-    if not isinstance(node, Mapping):
-        raise ConfigError(f"{where} expected a mapping with the keys {', '.join(sorted(allowed))}, got {node!r}")
-    unknown = sorted(str(k) for k in set(node) - allowed)
-    if unknown:
-        raise ConfigError(f"{where} unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
-    missing = sorted(allowed - set(node))
-    if missing:
-        raise ConfigError(f"{where} missing key {missing[0]!r}")
-
-
 def _section(node: Any, section: str, record: type[_Record], source: str) -> _Record:
-    table = _SECTIONS[section]
-    _keys(node, set(table), f"{source}: {section}:")
-    values: dict[str, Any] = {}
-    for key, (dim, length) in table.items():
-        where = f"{source}: {section}.{key}"
-        if dim is None:
-            if not isinstance(node[key], bool):
-                raise ConfigError(f"{where}: expected true or false, got {node[key]!r}")
-            values[key] = node[key]
-        else:
-            values[key] = _value(node[key], dim, length, where=where)
+    values = read_section(node, _SECTIONS[section], f"{source}: {section}")
     try:
         return record(**values)
     except SimConfigError as exc:
         raise ConfigError(f"{source}: {section}.{exc}") from None
-
-
-def _value(node: Any, dim: str, length: int, *, where: str) -> float | tuple[float, ...]:
-    if dim == _DIMENSIONLESS:
-        value: float | list[float] = _number(node, where=where)
-    elif dim in DIMENSIONS:
-        value = quantity(node, dim, where=where)
-    else:
-        value = _extra_quantity(node, dim, where=where)
-    if length == 1:
-        if isinstance(value, list):
-            raise ConfigError(f"{where}: expected a single number, got a list")
-        return value
-    if not isinstance(value, list) or len(value) != length:
-        raise ConfigError(f"{where}: expected a list of {length} numbers [x, y, z], got {node!r}")
-    return tuple(value)
-
-
-def _number(value: Any, *, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a plain number (dimensionless), got {value!r}")
-    try:
-        result = float(value)
-    except OverflowError:  # an int beyond the float range
-        result = math.inf
-    if not math.isfinite(result):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-    return result
-
-
-def _extra_quantity(node: Any, dim: str, *, where: str) -> float | list[float]:
-    """units.quantity for the dimensions units.py lacks; the same checks and messages."""
-    if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
-        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
-    units = _EXTRA_UNITS[dim]
-    unit = node["unit"]
-    if not isinstance(unit, str) or unit not in units:
-        raise ConfigError(f"{where}: unit {unit!r} is not a {dim} unit (allowed: {', '.join(sorted(units))})")
-    factor = units[unit]
-    value = node["value"]
-    if isinstance(value, list):
-        return [_number(v, where=where) * factor for v in value]
-    return _number(value, where=where) * factor

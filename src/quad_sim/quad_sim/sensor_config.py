@@ -1,10 +1,8 @@
 """Sensor parameters (IMU noise, GPS, barometer) as one frozen, validated record from a YAML file.
 
 Files live in ``config/sensors/`` and carry units like the vehicle files: ``{value: 4e-3,
-unit: m/s^2/sqrt(Hz)}``. units.py knows lengths, times, angles, rates and accelerations but
-not noise densities, random walks, pressures or frequencies; those few are converted here
-(``_EXTRA_UNITS``), everything else goes through units.quantity so that one module keeps the
-common factors. Every field is SI afterwards (angles in rad, rates in Hz).
+unit: m/s^2/sqrt(Hz)}``, read by units.read_section, so that one module keeps every
+conversion factor. Every field is SI afterwards (angles in rad, rates in Hz).
 
 The records validate themselves (SimConfigError) so that the models can be built without a
 file; the loader turns those errors into ConfigError naming the file and the key.
@@ -13,33 +11,18 @@ file; the loader turns those errors into ConfigError naming the file and the key
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import DIMENSIONS, quantity, read_yaml
+from quad_msgs_bridge.units import BOOL, check_keys, read_section, read_yaml
 
 from .errors import SimConfigError
 
 NS_PER_S = 1_000_000_000
 _ISA_TROPOPAUSE = 11_000.0  # m: the single-lapse-rate ISA formula holds below this
-
-# Dimensions units.py does not have (yet), with factors to SI.
-_EXTRA_UNITS: dict[str, dict[str, float]] = {
-    "frequency": {"Hz": 1.0, "kHz": 1e3},
-    "pressure": {"Pa": 1.0, "hPa": 100.0, "mbar": 100.0, "kPa": 1e3},
-    "gyro_noise_density": {
-        "rad/s/sqrt(Hz)": 1.0,
-        "deg/s/sqrt(Hz)": math.pi / 180.0,
-        "deg/h/sqrt(Hz)": math.pi / 180.0 / 3600.0,
-    },
-    "gyro_random_walk": {"rad/s^2/sqrt(Hz)": 1.0, "deg/s^2/sqrt(Hz)": math.pi / 180.0},
-    "accel_noise_density": {"m/s^2/sqrt(Hz)": 1.0, "mg/sqrt(Hz)": 9.80665e-3},
-    "accel_random_walk": {"m/s^3/sqrt(Hz)": 1.0},
-}
 
 
 def _check(key: str, value: float, ok: bool, allowed: str, unit: str) -> None:
@@ -184,41 +167,41 @@ def sample_period_ns(rate: float, sensor_period_ns: int, what: str) -> int:
     return k * sensor_period_ns
 
 
-# Per section: key -> dimension (None: a bool).
-_SECTIONS: dict[str, dict[str, str | None]] = {
+# Per section: key -> (dimension, length), as units.read_section takes them.
+_SECTIONS: dict[str, dict[str, tuple[str, int]]] = {
     "imu": {
-        "enabled": None,
-        "gyro_noise_density": "gyro_noise_density",
-        "gyro_random_walk": "gyro_random_walk",
-        "gyro_bias_correlation_time": "time",
-        "gyro_turn_on_bias_sigma": "angular_rate",
-        "accel_noise_density": "accel_noise_density",
-        "accel_random_walk": "accel_random_walk",
-        "accel_bias_correlation_time": "time",
-        "accel_turn_on_bias_sigma": "acceleration",
+        "enabled": (BOOL, 1),
+        "gyro_noise_density": ("gyro_noise_density", 1),
+        "gyro_random_walk": ("gyro_random_walk", 1),
+        "gyro_bias_correlation_time": ("time", 1),
+        "gyro_turn_on_bias_sigma": ("angular_rate", 1),
+        "accel_noise_density": ("accel_noise_density", 1),
+        "accel_random_walk": ("accel_random_walk", 1),
+        "accel_bias_correlation_time": ("time", 1),
+        "accel_turn_on_bias_sigma": ("acceleration", 1),
     },
     "gps": {
-        "enabled": None,
-        "rate": "frequency",
-        "origin_latitude": "angle",
-        "origin_longitude": "angle",
-        "origin_altitude": "length",
-        "horizontal_noise": "length",
-        "vertical_noise": "length",
-        "horizontal_velocity_noise": "velocity",
-        "vertical_velocity_noise": "velocity",
-        "horizontal_drift_sigma": "length",
-        "vertical_drift_sigma": "length",
-        "drift_correlation_time": "time",
+        "enabled": (BOOL, 1),
+        "rate": ("frequency", 1),
+        "origin_latitude": ("angle", 1),
+        "origin_longitude": ("angle", 1),
+        "origin_altitude": ("length", 1),
+        "horizontal_noise": ("length", 1),
+        "vertical_noise": ("length", 1),
+        "horizontal_velocity_noise": ("velocity", 1),
+        "vertical_velocity_noise": ("velocity", 1),
+        "horizontal_drift_sigma": ("length", 1),
+        "vertical_drift_sigma": ("length", 1),
+        "drift_correlation_time": ("time", 1),
     },
     "baro": {
-        "enabled": None,
-        "rate": "frequency",
-        "ground_altitude": "length",
-        "sea_level_pressure": "pressure",
-        "pressure_noise": "pressure",
-        "drift_sigma": "pressure",
-        "drift_correlation_time": "time",
+        "enabled": (BOOL, 1),
+        "rate": ("frequency", 1),
+        "ground_altitude": ("length", 1),
+        "sea_level_pressure": ("pressure", 1),
+        "pressure_noise": ("pressure", 1),
+        "drift_sigma": ("pressure", 1),
+        "drift_correlation_time": ("time", 1),
     },
 }
 _Record = TypeVar("_Record", ImuNoiseParams, GpsParams, BaroParams)
@@ -232,7 +215,7 @@ def load_sensors(name_or_path: str | Path) -> SensorConfig:
 
 
 def sensors_from_mapping(data: Any, *, source: str = "<memory>") -> SensorConfig:
-    _keys(data, _TOP_KEYS, f"{source}:")
+    check_keys(data, _TOP_KEYS, f"{source}:")
     name = data["name"]
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
@@ -245,60 +228,9 @@ def sensors_from_mapping(data: Any, *, source: str = "<memory>") -> SensorConfig
     )
 
 
-def _keys(node: Any, allowed: set[str], where: str) -> None:
-    if not isinstance(node, Mapping):
-        raise ConfigError(f"{where} expected a mapping with the keys {', '.join(sorted(allowed))}, got {node!r}")
-    unknown = sorted(str(k) for k in set(node) - allowed)
-    if unknown:
-        raise ConfigError(f"{where} unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
-    missing = sorted(allowed - set(node))
-    if missing:
-        raise ConfigError(f"{where} missing key {missing[0]!r}")
-
-
 def _section(node: Any, section: str, record: type[_Record], source: str) -> _Record:
-    table = _SECTIONS[section]
-    _keys(node, set(table), f"{source}: {section}:")
-    values: dict[str, Any] = {}
-    for key, dim in table.items():
-        where = f"{source}: {section}.{key}"
-        if dim is None:
-            if not isinstance(node[key], bool):
-                raise ConfigError(f"{where}: expected true or false, got {node[key]!r}")
-            values[key] = node[key]
-        else:
-            values[key] = _quantity(node[key], dim, where=where)
+    values = read_section(node, _SECTIONS[section], f"{source}: {section}")
     try:
         return record(**values)
     except SimConfigError as exc:
         raise ConfigError(f"{source}: {section}.{exc}") from None
-
-
-def _quantity(node: Any, dim: str, *, where: str) -> float:
-    if dim in DIMENSIONS:
-        value = quantity(node, dim, where=where)
-    else:
-        value = _extra_quantity(node, dim, where=where)
-    if isinstance(value, list):
-        raise ConfigError(f"{where}: expected a single number, got a list")
-    return value
-
-
-def _extra_quantity(node: Any, dim: str, *, where: str) -> float:
-    """units.quantity for the dimensions units.py lacks; the same checks and messages."""
-    if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
-        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
-    units = _EXTRA_UNITS[dim]
-    unit = node["unit"]
-    if not isinstance(unit, str) or unit not in units:
-        raise ConfigError(f"{where}: unit {unit!r} is not a {dim} unit (allowed: {', '.join(sorted(units))})")
-    value = node["value"]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    try:
-        si = float(value) * units[unit]
-    except OverflowError:  # an int beyond the float range
-        si = math.inf
-    if not math.isfinite(si):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r} {unit}")
-    return si
