@@ -1,9 +1,8 @@
 """Several vehicles in one PyBullet world: one client, one ground plane, one body per vehicle.
 
-The per-body set-up and the load convention are those of PyBulletBackend, repeated here
-rather than shared so that the single-vehicle backend stays exactly as validated. With one
-vehicle this world and PyBulletBackend make the same Bullet calls in the same order, so
-they agree bit for bit (the tests check it).
+The world set-up, the per-body settings and the load convention are PyBulletBackend's own
+functions (pybullet_backend.py). With one vehicle this world and PyBulletBackend make the
+same Bullet calls in the same order, so they agree bit for bit (the tests check it).
 
 Bodies collide with each other and with the ground through Bullet's default collision
 filter (every group, every mask). Only the body box has a collision shape: rotors of two
@@ -13,7 +12,6 @@ vehicles can pass through each other, their boxes cannot.
 from __future__ import annotations
 
 import itertools
-import tempfile
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -21,8 +19,8 @@ import numpy as np
 import pybullet as p
 
 from .errors import SimConfigError, SimError
+from .pybullet_backend import apply_loads, body_state, load_vehicles, open_world, reset_body
 from .state import RigidBodyState
-from .urdf import write_urdf
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
@@ -61,46 +59,14 @@ class MultiBodyWorld:
     ) -> None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise SimConfigError(f"n: the number of vehicles must be an integer >= 1, got {n!r}")
-        if not (dt > 0.0 and np.isfinite(dt)):
-            raise SimConfigError(f"dt must be a finite number > 0 s, got {dt}")
         start = _check_positions(params, n, positions)
         self._dt = float(dt)
-        self._client = p.connect(p.GUI if gui else p.DIRECT)
-        if self._client < 0:
-            raise SimError("pybullet: cannot connect a physics client (GUI needs a display)")
-        cid = self._client
-        p.resetSimulation(physicsClientId=cid)
-        p.setGravity(0.0, 0.0, -params.gravity, physicsClientId=cid)
-        # numSubSteps=0: one stepSimulation is exactly one integration step of dt, for every body.
-        p.setPhysicsEngineParameter(fixedTimeStep=self._dt, numSubSteps=0, physicsClientId=cid)
-        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
-        self._plane = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=plane, physicsClientId=cid)
-        bodies: list[int] = []
-        with tempfile.TemporaryDirectory(prefix="quad_sim_urdf_") as tmp:
-            urdf = str(write_urdf(params, tmp))
-            for pos in start.tolist():
-                # Without URDF_USE_INERTIA_FROM_FILE Bullet recomputes the inertia from the box.
-                bodies.append(
-                    p.loadURDF(urdf, basePosition=pos, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
-                )
-        for body in bodies:
-            # The default 0.04 damping would act like an extra, unmodelled controller, and a body
-            # asleep on the ground (or on another vehicle) would ignore its thrust.
-            p.changeDynamics(
-                body,
-                -1,
-                linearDamping=0.0,
-                angularDamping=0.0,
-                activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
-                physicsClientId=cid,
-            )
-            info = p.getDynamicsInfo(body, -1, physicsClientId=cid)
-            if not np.allclose(info[0], params.mass) or not np.allclose(info[2], params.inertia, rtol=1e-9):
-                self.close()
-                raise SimError(
-                    f"pybullet: body {body} has mass {info[0]} and inertia {info[2]}, "
-                    f"expected {params.mass}, {params.inertia}"
-                )
+        self._client, self._plane = open_world(params, dt=dt, gui=gui)
+        try:
+            bodies = load_vehicles(self._client, params, start.tolist())
+        except SimError:
+            self.close()
+            raise
         self._bodies = tuple(bodies)
 
     @property
@@ -131,14 +97,8 @@ class MultiBodyWorld:
     def reset(self, states: Sequence[RigidBodyState]) -> None:
         """Teleport every body to its state (position, orientation, world velocities)."""
         self._check_count(states, "reset states")
-        cid = self._client
         for body, state in zip(self._bodies, states, strict=True):
-            p.resetBasePositionAndOrientation(
-                body, state.position.tolist(), state.orientation.tolist(), physicsClientId=cid
-            )
-            p.resetBaseVelocity(
-                body, state.linear_velocity.tolist(), state.angular_velocity.tolist(), physicsClientId=cid
-            )
+            reset_body(self._client, body, state)
 
     def step(self, loads: Sequence[BodyLoads]) -> None:
         """Apply each vehicle's body-frame loads, then advance every body by one dt together.
@@ -156,24 +116,13 @@ class MultiBodyWorld:
                     f"loads of vehicle {i}: expected forces (k, 3), points (k, 3), torque (3,), got shapes "
                     f"{np.shape(forces_body)}, {np.shape(points_body)}, {np.shape(torque_body)}"
                 )
-        cid = self._client
         for body, (forces_body, points_body, torque_body) in zip(self._bodies, loads, strict=True):
-            # Bullet clears external loads after every stepSimulation, so they are applied each step.
-            # LINK_FRAME on the base: force and point are both in the base (centre-of-mass) frame.
-            for force, point in zip(forces_body.tolist(), points_body.tolist(), strict=True):
-                p.applyExternalForce(body, -1, force, point, p.LINK_FRAME, physicsClientId=cid)
-            p.applyExternalTorque(body, -1, torque_body.tolist(), p.LINK_FRAME, physicsClientId=cid)
-        p.stepSimulation(physicsClientId=cid)
+            apply_loads(self._client, body, forces_body, points_body, torque_body)
+        p.stepSimulation(physicsClientId=self._client)
 
     def states(self) -> list[RigidBodyState]:
         """Every body's state at the end of the last step (angular velocity in the world frame)."""
-        cid = self._client
-        out = []
-        for body in self._bodies:
-            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-            lin, ang = p.getBaseVelocity(body, physicsClientId=cid)  # both world frame
-            out.append(RigidBodyState(pos, orn, lin, ang))
-        return out
+        return [body_state(self._client, body) for body in self._bodies]
 
     def close(self) -> None:
         if self._client >= 0:

@@ -7,6 +7,7 @@ coexist in one process, e.g. in tests.
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,44 +21,84 @@ if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
 
 
-class PyBulletBackend:
-    """PhysicsBackend on PyBullet (semi-implicit Euler, fixed step, no sub-steps, no damping)."""
+def open_world(params: VehicleParams, *, dt: float, gui: bool) -> tuple[int, int]:
+    """A physics client of its own with gravity, a fixed step and the ground plane: (client, plane)."""
+    if not (dt > 0.0 and np.isfinite(dt)):
+        raise SimConfigError(f"dt must be a finite number > 0 s, got {dt}")
+    cid = p.connect(p.GUI if gui else p.DIRECT)
+    if cid < 0:
+        raise SimError("pybullet: cannot connect a physics client (GUI needs a display)")
+    p.resetSimulation(physicsClientId=cid)
+    p.setGravity(0.0, 0.0, -params.gravity, physicsClientId=cid)
+    # numSubSteps=0: one stepSimulation is exactly one integration step of dt.
+    p.setPhysicsEngineParameter(fixedTimeStep=float(dt), numSubSteps=0, physicsClientId=cid)
+    shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
+    plane = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, physicsClientId=cid)
+    return cid, plane
 
-    def __init__(self, params: VehicleParams, *, dt: float, gui: bool = False) -> None:
-        if not (dt > 0.0 and np.isfinite(dt)):
-            raise SimConfigError(f"dt must be a finite number > 0 s, got {dt}")
-        self._dt = float(dt)
-        self._client = p.connect(p.GUI if gui else p.DIRECT)
-        if self._client < 0:
-            raise SimError("pybullet: cannot connect a physics client (GUI needs a display)")
-        cid = self._client
-        p.resetSimulation(physicsClientId=cid)
-        p.setGravity(0.0, 0.0, -params.gravity, physicsClientId=cid)
-        # numSubSteps=0: one stepSimulation is exactly one integration step of dt.
-        p.setPhysicsEngineParameter(fixedTimeStep=self._dt, numSubSteps=0, physicsClientId=cid)
-        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
-        self._plane = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=plane, physicsClientId=cid)
-        with tempfile.TemporaryDirectory(prefix="quad_sim_urdf_") as tmp:
-            urdf = write_urdf(params, tmp)
+
+def load_vehicles(cid: int, params: VehicleParams, positions: Sequence[Sequence[float]]) -> list[int]:
+    """One body per position, from the generated URDF, with the settings the validation relies on."""
+    bodies: list[int] = []
+    with tempfile.TemporaryDirectory(prefix="quad_sim_urdf_") as tmp:
+        urdf = str(write_urdf(params, tmp))
+        for position in positions:
             # Without URDF_USE_INERTIA_FROM_FILE Bullet recomputes the inertia from the box.
-            self._body = p.loadURDF(
-                str(urdf), basePosition=(0.0, 0.0, 1.0), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid
+            bodies.append(
+                p.loadURDF(urdf, basePosition=list(position), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
             )
+    for body in bodies:
         # Pitfall 1: the default 0.04 damping would act like an extra, unmodelled controller.
         # Sleeping is disabled so that a body resting on the ground still responds to thrust.
         p.changeDynamics(
-            self._body,
+            body,
             -1,
             linearDamping=0.0,
             angularDamping=0.0,
             activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
             physicsClientId=cid,
         )
-        info = p.getDynamicsInfo(self._body, -1, physicsClientId=cid)
+        info = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         if not np.allclose(info[0], params.mass) or not np.allclose(info[2], params.inertia, rtol=1e-9):
             raise SimError(
-                f"pybullet: body has mass {info[0]} and inertia {info[2]}, expected {params.mass}, {params.inertia}"
+                f"pybullet: body {body} has mass {info[0]} and inertia {info[2]}, "
+                f"expected {params.mass}, {params.inertia}"
             )
+    return bodies
+
+
+def reset_body(cid: int, body: int, state: RigidBodyState) -> None:
+    p.resetBasePositionAndOrientation(body, state.position.tolist(), state.orientation.tolist(), physicsClientId=cid)
+    p.resetBaseVelocity(body, state.linear_velocity.tolist(), state.angular_velocity.tolist(), physicsClientId=cid)
+
+
+def apply_loads(cid: int, body: int, forces_body: np.ndarray, points_body: np.ndarray, torque_body: np.ndarray) -> None:
+    """Loads for the next stepSimulation only: Bullet clears them after every step (pitfall 2).
+
+    LINK_FRAME on the base: force and point are both in the base (centre-of-mass) frame.
+    """
+    for force, point in zip(forces_body.tolist(), points_body.tolist(), strict=True):
+        p.applyExternalForce(body, -1, force, point, p.LINK_FRAME, physicsClientId=cid)
+    p.applyExternalTorque(body, -1, torque_body.tolist(), p.LINK_FRAME, physicsClientId=cid)
+
+
+def body_state(cid: int, body: int) -> RigidBodyState:
+    pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+    lin, ang = p.getBaseVelocity(body, physicsClientId=cid)  # both world frame (pitfall 3)
+    return RigidBodyState(pos, orn, lin, ang)
+
+
+class PyBulletBackend:
+    """PhysicsBackend on PyBullet (semi-implicit Euler, fixed step, no sub-steps, no damping)."""
+
+    def __init__(self, params: VehicleParams, *, dt: float, gui: bool = False) -> None:
+        self._client, self._plane = open_world(params, dt=dt, gui=gui)
+        self._dt = float(dt)
+        try:
+            (self._body,) = load_vehicles(self._client, params, [(0.0, 0.0, 1.0)])
+        except SimError:
+            self.close()
+            raise
 
     @property
     def dt(self) -> float:
@@ -72,29 +113,14 @@ class PyBulletBackend:
         return self._body
 
     def reset(self, state: RigidBodyState) -> None:
-        cid = self._client
-        p.resetBasePositionAndOrientation(
-            self._body, state.position.tolist(), state.orientation.tolist(), physicsClientId=cid
-        )
-        p.resetBaseVelocity(
-            self._body, state.linear_velocity.tolist(), state.angular_velocity.tolist(), physicsClientId=cid
-        )
+        reset_body(self._client, self._body, state)
 
     def step(self, forces_body: np.ndarray, points_body: np.ndarray, torque_body: np.ndarray) -> None:
-        cid = self._client
-        body = self._body
-        # Pitfall 2: Bullet clears external loads after every stepSimulation, so apply them each step.
-        # LINK_FRAME on the base: force and point are both in the base (centre-of-mass) frame.
-        for force, point in zip(forces_body.tolist(), points_body.tolist(), strict=True):
-            p.applyExternalForce(body, -1, force, point, p.LINK_FRAME, physicsClientId=cid)
-        p.applyExternalTorque(body, -1, torque_body.tolist(), p.LINK_FRAME, physicsClientId=cid)
-        p.stepSimulation(physicsClientId=cid)
+        apply_loads(self._client, self._body, forces_body, points_body, torque_body)
+        p.stepSimulation(physicsClientId=self._client)
 
     def state(self) -> RigidBodyState:
-        cid = self._client
-        pos, orn = p.getBasePositionAndOrientation(self._body, physicsClientId=cid)
-        lin, ang = p.getBaseVelocity(self._body, physicsClientId=cid)  # both world frame (pitfall 3)
-        return RigidBodyState(pos, orn, lin, ang)
+        return body_state(self._client, self._body)
 
     def close(self) -> None:
         if self._client >= 0:
