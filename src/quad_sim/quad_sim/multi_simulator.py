@@ -20,7 +20,7 @@ from .errors import SimConfigError, SimError
 from .motors import MotorModel, rotor_loads
 from .multi_world import BodyLoads, MultiBodyWorld
 from .sensors import Imu, NoiseModel, odometry
-from .simulator import NS_PER_S, _integer_ratio  # same rate rules and messages as Simulator
+from .simulator import NS_PER_S, initial_speed, step_timing  # the same rules and messages as Simulator
 from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
 
 if TYPE_CHECKING:
@@ -73,19 +73,7 @@ class MultiSimulator:
     ) -> None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise SimConfigError(f"n: the number of vehicles must be an integer >= 1, got {n!r}")
-        for name, rate in (("physics_rate", physics_rate), ("sensor_rate", sensor_rate)):
-            if not (math.isfinite(rate) and rate > 0.0):
-                raise SimConfigError(f"{name} must be a finite rate > 0 Hz, got {rate!r}")
-        self._physics_period_ns = _integer_ratio(
-            NS_PER_S / physics_rate,
-            "physics_rate: 1e9 / physics_rate must be a whole number of nanoseconds",
-            "rates whose period is an integer ns, e.g. 1000, 2000, 500, 250 Hz",
-        )
-        self._substeps = _integer_ratio(
-            physics_rate / sensor_rate,
-            f"sensor_rate must divide physics_rate = {physics_rate!r} Hz",
-            f"physics_rate / k for an integer k >= 1 (sensor_rate <= {physics_rate!r} Hz)",
-        )
+        self._physics_period_ns, self._substeps = step_timing(physics_rate, sensor_rate)
         self._dt = self._physics_period_ns / NS_PER_S
         positions = np.array(initial_positions, dtype=float)
         if positions.shape != (n, 3) or not np.all(np.isfinite(positions)):
@@ -95,10 +83,7 @@ class MultiSimulator:
         if np.any(positions[:, 2] < 0.0):
             raise SimConfigError(f"initial_positions z must be >= 0 m (0 = on the ground), got {positions[:, 2]}")
         positions[:, 2] = np.maximum(positions[:, 2], 0.5 * params.body_size[2])
-        speed = params.min_speed if initial_rotor_speed is None else float(initial_rotor_speed)
-        if not (math.isfinite(speed) and params.min_speed - 1e-9 <= speed <= params.max_speed + 1e-9):
-            limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
-            raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {speed}")
+        speed = initial_speed(params, initial_rotor_speed)
         noises: Sequence[NoiseModel | None] = [None] * n if noise_models is None else noise_models
         if len(noises) != n:
             raise SimConfigError(f"noise_models: expected one per vehicle ({n}) or None, got {len(noises)}")

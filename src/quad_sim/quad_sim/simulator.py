@@ -37,6 +37,33 @@ def _integer_ratio(value: float, what: str, allowed: str) -> int:
     return int(k)
 
 
+def step_timing(physics_rate: float, sensor_rate: float) -> tuple[int, int]:
+    """(physics period in whole ns, physics steps per sensor period); SimConfigError otherwise."""
+    for name, rate in (("physics_rate", physics_rate), ("sensor_rate", sensor_rate)):
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise SimConfigError(f"{name} must be a finite rate > 0 Hz, got {rate!r}")
+    period_ns = _integer_ratio(
+        NS_PER_S / physics_rate,
+        "physics_rate: 1e9 / physics_rate must be a whole number of nanoseconds",
+        "rates whose period is an integer ns, e.g. 1000, 2000, 500, 250 Hz",
+    )
+    substeps = _integer_ratio(
+        physics_rate / sensor_rate,
+        f"sensor_rate must divide physics_rate = {physics_rate!r} Hz",
+        f"physics_rate / k for an integer k >= 1 (sensor_rate <= {physics_rate!r} Hz)",
+    )
+    return period_ns, substeps
+
+
+def initial_speed(params: VehicleParams, speed: float | None) -> float:
+    """Every rotor's speed at t = 0, rad/s: None means idle (min_speed); outside the limits is refused."""
+    value = params.min_speed if speed is None else float(speed)
+    if not (math.isfinite(value) and params.min_speed - 1e-9 <= value <= params.max_speed + 1e-9):
+        limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
+        raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {value}")
+    return value
+
+
 class Simulator:
     """A vehicle in a physics backend, stepped one sensor period at a time.
 
@@ -68,19 +95,7 @@ class Simulator:
         noise: NoiseModel | None = None,
         effects: Sequence[Effect] = (),
     ) -> None:
-        for name, rate in (("physics_rate", physics_rate), ("sensor_rate", sensor_rate)):
-            if not (math.isfinite(rate) and rate > 0.0):
-                raise SimConfigError(f"{name} must be a finite rate > 0 Hz, got {rate!r}")
-        self._physics_period_ns = _integer_ratio(
-            NS_PER_S / physics_rate,
-            "physics_rate: 1e9 / physics_rate must be a whole number of nanoseconds",
-            "rates whose period is an integer ns, e.g. 1000, 2000, 500, 250 Hz",
-        )
-        self._substeps = _integer_ratio(
-            physics_rate / sensor_rate,
-            f"sensor_rate must divide physics_rate = {physics_rate!r} Hz",
-            f"physics_rate / k for an integer k >= 1 (sensor_rate <= {physics_rate!r} Hz)",
-        )
+        self._physics_period_ns, self._substeps = step_timing(physics_rate, sensor_rate)
         self._dt = self._physics_period_ns / NS_PER_S
         if not math.isclose(backend.dt, self._dt, rel_tol=1e-12):
             raise SimConfigError(f"backend.dt = {backend.dt!r} s must equal 1 / physics_rate = {self._dt!r} s")
@@ -93,10 +108,7 @@ class Simulator:
         velocity = np.array(initial_velocity, dtype=float)
         if velocity.shape != (3,) or not np.all(np.isfinite(velocity)):
             raise SimConfigError(f"initial_velocity must be three finite numbers (m/s), got {initial_velocity!r}")
-        speed = params.min_speed if initial_rotor_speed is None else float(initial_rotor_speed)
-        if not (math.isfinite(speed) and params.min_speed - 1e-9 <= speed <= params.max_speed + 1e-9):
-            limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
-            raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {speed}")
+        speed = initial_speed(params, initial_rotor_speed)
 
         self._params = params
         self._backend = backend
