@@ -27,6 +27,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from quad_controller.rotations import quaternion_to_euler
+
 from .errors import SimConfigError, SimError
 from .motors import MotorModel
 from .state import RigidBodyState, rotation_matrix
@@ -50,13 +52,11 @@ def mixing_matrix(params: VehicleParams) -> np.ndarray:
 
 
 def euler_angles(q: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) rad, ZYX (R = Rz Ry Rx), of a quaternion (x, y, z, w) body -> world."""
-    x, y, z, w = (float(v) for v in np.asarray(q, dtype=float) / np.linalg.norm(q))
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    # Clip: rounding can push the argument a hair past +-1 at pitch +-90 deg.
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
+    """(roll, pitch, yaw) rad, ZYX (R = Rz Ry Rx), of a quaternion (x, y, z, w) body -> world.
+
+    The controller's own conversion, so that the model reports what the PID would see.
+    """
+    return quaternion_to_euler(q)
 
 
 def _quat_rate(q: np.ndarray, w: np.ndarray) -> np.ndarray:
