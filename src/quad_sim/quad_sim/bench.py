@@ -108,9 +108,10 @@ def bare_pybullet_steps_per_second(*, seconds: float = 1.0) -> float:
     """stepSimulation alone on the same body and plane: the floor the simulator cannot go below."""
     import pybullet as p
 
-    params = load_vehicle(default_vehicle())
-    backend = make_backend(BackendKind.PYBULLET, params, dt=1e-3)
-    client = backend._client  # type: ignore[attr-defined]  # the one client the backend owns
+    from .pybullet_backend import PyBulletBackend
+
+    backend = PyBulletBackend(load_vehicle(default_vehicle()), dt=1e-3)
+    client = backend.client_id
     try:
         return _rate(lambda: p.stepSimulation(physicsClientId=client), seconds=seconds, per_call=1)
     finally:
