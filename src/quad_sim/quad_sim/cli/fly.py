@@ -202,9 +202,8 @@ def fly(args: argparse.Namespace) -> int:
         scenario = load_scenario(scenario_path)
     except ConfigError as exc:
         raise CliError(str(exc)) from None
+    # Both are > 0 already: --duration by its argparse type, the scenario's by its loader.
     duration = args.duration if args.duration is not None else scenario.duration
-    if not duration > 0:
-        raise CliError(f"--duration must be > 0 s, got {duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
     specs = graph_specs(scenario, scenario_path, args, duration)  # loads a --params-file: fail before mkdir
     if not args.no_record and (out / "bag").exists():
@@ -301,7 +300,7 @@ def _fly(
         _print_summary(summary, out)
     if recorder is not None and not args.no_plot and "summary_error" not in data:
         _plot(out, args)
-    if outcome.interrupted or ctrl_c.requested:
+    if outcome.interrupted or ctrl_c.requested:  # the latter: a Ctrl-C while drawing the figures
         return 130
     if outcome.failure is not None:
         raise outcome.failure
