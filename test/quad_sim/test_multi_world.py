@@ -12,8 +12,9 @@ from quad_msgs_bridge.paths import default_vehicle
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError, SimError
+from quad_sim.formation import Formation, formation_positions
 from quad_sim.motors import rotor_loads
-from quad_sim.multi_simulator import Formation, MultiSimulator, formation_positions
+from quad_sim.multi_simulator import MultiSimulator
 from quad_sim.multi_world import MultiBodyWorld
 from quad_sim.sensors import WhiteNoise
 from quad_sim.simulator import Simulator

@@ -88,7 +88,8 @@ def simulator_steps_per_second(*, noise: str = "ideal", seconds: float = 1.0) ->
 
 def vehicles_steps_per_second(n: int, *, seconds: float = 1.0) -> float:
     """Physics steps per second of n hovering vehicles in one world (MultiSimulator), no ROS."""
-    from .multi_simulator import Formation, MultiSimulator, formation_positions
+    from .formation import Formation, formation_positions
+    from .multi_simulator import MultiSimulator
 
     params = load_vehicle(default_vehicle())
     sim = MultiSimulator(

@@ -1,4 +1,4 @@
-"""The ROS-free simulator for several vehicles sharing one PyBullet world, and start formations.
+"""The ROS-free simulator for several vehicles sharing one PyBullet world (formations: formation.py).
 
 One call to `step` is one sensor period for every vehicle at once, exactly as Simulator.step
 is for one: each vehicle's command is held over the physics sub-steps (zero-order hold), its
@@ -9,8 +9,6 @@ integer-ns stamp. With n = 1 the frames equal Simulator's on PyBulletBackend bit
 
 from __future__ import annotations
 
-import enum
-import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -25,30 +23,6 @@ from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
-
-
-class Formation(enum.Enum):
-    LINE = "line"  # along +x from the origin
-    GRID = "grid"  # rows along +x, filled row by row towards +y; ceil(sqrt(n)) columns
-
-
-def formation_positions(
-    n: int, kind: Formation | str, spacing: float, *, z: float = 0.0
-) -> list[tuple[float, float, float]]:
-    """n start positions (m, world) at height z; vehicle 0 at (0, 0, z), as a lone Simulator."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise SimConfigError(f"n: the number of vehicles must be an integer >= 1, got {n!r}")
-    try:
-        kind = Formation(kind)
-    except ValueError:
-        allowed = ", ".join(f.value for f in Formation)
-        raise SimConfigError(f"formation: unknown kind {kind!r} (allowed: {allowed})") from None
-    if not (math.isfinite(spacing) and spacing > 0.0):
-        raise SimConfigError(f"spacing must be a finite distance > 0 m, got {spacing!r}")
-    if not (math.isfinite(z) and z >= 0.0):
-        raise SimConfigError(f"z must be a finite height >= 0 m (0 = on the ground), got {z!r}")
-    columns = n if kind is Formation.LINE else math.ceil(math.sqrt(n))
-    return [(float(i % columns) * spacing, float(i // columns) * spacing, float(z)) for i in range(n)]
 
 
 class MultiSimulator:
