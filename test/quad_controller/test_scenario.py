@@ -132,8 +132,8 @@ def test_bad_time(t: float) -> None:
         load_scenario(scenario_path("paper")).setpoint_at(t)
 
 
-def test_end_on_defaults_to_crash_and_flip() -> None:
-    assert load_scenario(scenario_path("paper")).end_on == ("crash", "flip")
+def test_end_on_defaults_to_crash_flip_and_collision() -> None:
+    assert load_scenario(scenario_path("paper")).end_on == ("crash", "flip", "collision")
 
 
 @pytest.mark.parametrize(("value", "expected"), [([], ()), (["flip"], ("flip",)), (["crash", "crash"], ("crash",))])
@@ -144,7 +144,7 @@ def test_end_on_is_read(tmp_path: Path, good: dict, value: list[str], expected: 
 @pytest.mark.parametrize(
     ("value", "match"),
     [
-        (["crash", "landing"], r"scn.yaml: end_on: unknown event 'landing' \(allowed: crash, flip\)"),
+        (["crash", "landing"], r"scn.yaml: end_on: unknown event 'landing' \(allowed: crash, flip, collision\)"),
         ("crash", r"scn.yaml: end_on: expected a list of event names, e.g. \[crash, flip\], got 'crash'"),
         ([1], r"scn.yaml: end_on: expected a list of event names"),
     ],

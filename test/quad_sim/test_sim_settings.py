@@ -18,7 +18,7 @@ def defaults() -> LiveSettings:
 def test_the_defaults_are_valid_and_documented() -> None:
     s = defaults()
     assert s.on_timeout is TimeoutPolicy.STOP
-    assert s.end_on == {EventKind.CRASH, EventKind.FLIP}
+    assert s.end_on == {EventKind.CRASH, EventKind.FLIP, EventKind.COLLISION}
     assert math.isclose(s.limits.flip_tilt, math.pi / 2)
     assert all(p.description for p in PARAMETERS.values())
 
@@ -71,5 +71,7 @@ def test_event_kinds(text: str, kinds: set[EventKind]) -> None:
 
 
 def test_an_unknown_event_kind() -> None:
-    with pytest.raises(SimConfigError, match=r"end_on: unknown event 'landing' \(allowed: crash, flip, or none\)"):
+    with pytest.raises(
+        SimConfigError, match=r"end_on: unknown event 'landing' \(allowed: crash, flip, collision, or none\)"
+    ):
         event_kinds("end_on", "crash,landing")

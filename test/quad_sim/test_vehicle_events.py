@@ -19,6 +19,7 @@ from quad_sim.simulator import Simulator
 from quad_sim.state import RigidBodyState, quat_from_euler
 from quad_sim.vehicle_events import (
     CONTACT_TOLERANCE,
+    CollisionDetector,
     EventDetector,
     EventKind,
     EventLimits,
@@ -395,3 +396,35 @@ def test_strong_roll_is_a_flip_once_the_tilt_passes_90_deg(
     assert tilts[first_over - 1] <= math.pi / 2
     assert flip.values["tilt"] == pytest.approx(tilts[first_over], abs=1e-9)
     assert min(lowest_point_height(s, params.body_size) for _, s in frames) > 1.0
+
+
+# -- collisions between vehicles ---------------------------------------------------------------
+
+
+def moving(vx: float) -> RigidBodyState:
+    return RigidBodyState(
+        np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.array([vx, 0.0, 0.0]), np.zeros(3)
+    )
+
+
+def test_the_first_contact_of_a_pair_is_one_collision_with_its_relative_speed() -> None:
+    detector = CollisionDetector(["quad0", "quad1", "quad2"])
+    states = [moving(1.5), moving(-0.5), moving(0.0)]
+    (event,) = detector.update(4 * MS, [(1, 0)], states)  # the engine may give the pair either way round
+    i, j, e = event
+    assert (i, j) == (0, 1)
+    assert e.kind is EventKind.COLLISION and e.stamp_ns == 4 * MS
+    assert e.values["relative_speed"] == pytest.approx(2.0)
+    assert e.message == "collision at 0.004 s: quad0 and quad1 touched at 2.00 m/s relative speed"
+    assert detector.update(6 * MS, [(0, 1)], states) == []  # still touching: reported once
+    (second,) = detector.update(8 * MS, [(0, 1), (2, 1)], states)  # a new pair is new
+    assert second[:2] == (1, 2)
+
+
+def test_no_contacts_no_collisions_and_reset_re_arms() -> None:
+    detector = CollisionDetector(["a", "b"])
+    states = [moving(0.0), moving(0.0)]
+    assert detector.update(2 * MS, [], states) == []
+    assert len(detector.update(4 * MS, [(0, 1)], states)) == 1
+    detector.reset()
+    assert len(detector.update(6 * MS, [(0, 1)], states)) == 1

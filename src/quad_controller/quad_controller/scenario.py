@@ -15,7 +15,8 @@ File format (config/scenarios/*.yaml), quantities as in the vehicle file::
         - {from: {value: 1.0, unit: s}, value: {value: 10.0, unit: deg}}
       pitch: [...]
       yaw: [...]
-    end_on: [crash, flip]         # optional: the events that end the run (default both; [] for none)
+    end_on: [crash, flip]         # optional: the events that end the run (default all three:
+                                  # crash, flip, collision; [] for none)
 
 A segment holds its value from its ``from`` time until the next segment's; the first
 segment starts at 0 s and the times strictly increase.
@@ -41,7 +42,7 @@ from .errors import ControllerError
 CHANNELS: dict[str, str] = {"altitude": "length", "roll": "angle", "pitch": "angle", "yaw": "angle"}
 _TOP_KEYS = ("name", "initial_state", "duration", "setpoints")
 _ROTOR_SPEED_WORDS = ("hover", "idle")
-_END_EVENTS = (contract.EVENT_CRASH, contract.EVENT_FLIP)
+_END_EVENTS = (contract.EVENT_CRASH, contract.EVENT_FLIP, contract.EVENT_COLLISION)
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ class Scenario:
     roll: tuple[Segment, ...]
     pitch: tuple[Segment, ...]
     yaw: tuple[Segment, ...]
-    end_on: tuple[str, ...] = (contract.EVENT_CRASH, contract.EVENT_FLIP)
+    end_on: tuple[str, ...] = _END_EVENTS
     source: str = field(default="<memory>", compare=False)
 
     def initial_rotor_speed(self, params: VehicleParams) -> float:

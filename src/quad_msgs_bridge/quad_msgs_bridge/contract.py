@@ -75,7 +75,10 @@ SETPOINT = Topic(
 )
 
 EVENTS = Topic(
-    "sim/events", DiagnosticArray, RELIABLE, "run events (crash, flip, controller_timeout); one status, name = kind"
+    "sim/events",
+    DiagnosticArray,
+    RELIABLE,
+    "run events (crash, flip, collision, controller_timeout), all vehicles; one status, name = kind",
 )
 
 # Optional sensors (config/sensors/*.yaml); published only when enabled there.
@@ -86,6 +89,7 @@ AIR_PRESSURE = Topic("air_pressure", FluidPressure, RELIABLE, "barometer static 
 # The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).
 EVENT_CRASH = "crash"
 EVENT_FLIP = "flip"
+EVENT_COLLISION = "collision"  # two vehicles touched (several vehicles in one world)
 EVENT_CONTROLLER_TIMEOUT = "controller_timeout"
 
 ALL_TOPICS = (

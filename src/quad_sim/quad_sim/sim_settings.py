@@ -102,7 +102,12 @@ PARAMETERS: dict[str, Param] = {
     "accel_noise_std": Param(0.0, "white accelerometer noise, m/s^2 per sample (0 = ideal)"),
     "crash_speed": Param(2.0, "m/s: ground contact faster than this is a crash event", live=True),
     "flip_tilt": Param(90.0, "deg: a tilt beyond this is a flip event", live=True),
-    "end_on": Param("crash,flip", "events that end the run with exit code 4: crash, flip, or none", live=True),
+    "end_on": Param(
+        "crash,flip,collision", "events that end the run with exit code 4: crash, flip, collision, or none", live=True
+    ),
+    "vehicles": Param(1, "vehicles in the world; more than one puts vehicle i's topics under quad<i>/"),
+    "formation": Param("line", "start formation of several vehicles around initial_position: line or grid"),
+    "spacing": Param(1.0, "m between neighbouring vehicles of the formation"),
 }
 
 

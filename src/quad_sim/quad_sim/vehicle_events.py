@@ -8,6 +8,9 @@ centre of mass and rotated with the body, as the URDF's collision box) is at mos
 CONTACT_TOLERANCE above z = 0. A CRASH is a new contact whose speed just before the
 contact exceeds EventLimits.crash_speed; a FLIP is a tilt (angle between body z and world
 z) beyond EventLimits.flip_tilt. Each kind is reported once until reset().
+
+A COLLISION is the first contact of two vehicles' bodies (CollisionDetector, fed the
+touching pairs the physics engine reports); each pair is reported once until reset().
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import enum
 import math
 import numbers
 import types
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -41,6 +44,7 @@ CONTACT_TOLERANCE = 5e-3  # m
 class EventKind(enum.Enum):
     CRASH = "crash"  # ground contact at a speed above the crash speed
     FLIP = "flip"  # tilt (angle between body z and world z) beyond the flip tilt
+    COLLISION = "collision"  # two vehicles' bodies touch (worlds of several vehicles)
 
 
 def _check_limits(limits: EventLimits) -> None:
@@ -170,6 +174,38 @@ class EventDetector:
             f"flip at {_seconds(stamp_ns)}: tilted {math.degrees(tilt):.1f} deg (limit {math.degrees(limit):.1f} deg)"
         )
         return VehicleEvent(EventKind.FLIP, stamp_ns, message, {"tilt": tilt, "limit": limit})
+
+
+class CollisionDetector:
+    """Latched vehicle-vehicle collisions: the first contact of each pair, once per reset().
+
+    names label the vehicles in messages (their namespaces); the relative speed is that of
+    the two centres of mass at the frame of contact.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self._names = tuple(names)
+        self.reset()
+
+    def reset(self) -> None:
+        self._reported: set[tuple[int, int]] = set()
+
+    def update(
+        self, stamp_ns: int, pairs: Sequence[tuple[int, int]], states: Sequence[RigidBodyState]
+    ) -> list[tuple[int, int, VehicleEvent]]:
+        """(i, j, event) for each pair (i < j) that touches now for the first time."""
+        events = []
+        for i, j in sorted((min(a, b), max(a, b)) for a, b in pairs):
+            if (i, j) in self._reported:
+                continue
+            self._reported.add((i, j))
+            relative = states[i].linear_velocity - states[j].linear_velocity
+            speed = math.hypot(*(float(v) for v in relative))
+            a, b = self._names[i], self._names[j]
+            message = f"collision at {_seconds(stamp_ns)}: {a} and {b} touched at {speed:.2f} m/s relative speed"
+            values = {"relative_speed": speed, "vehicle_a": float(i), "vehicle_b": float(j)}
+            events.append((i, j, VehicleEvent(EventKind.COLLISION, stamp_ns, message, values)))
+        return events
 
 
 def _seconds(stamp_ns: int) -> str:
