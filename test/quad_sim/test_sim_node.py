@@ -35,7 +35,7 @@ def make_node(*params: str) -> Iterator[SimNode]:
         try:
             yield node
         finally:
-            node.sim.close()
+            node.fleet.close()
             node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
@@ -52,42 +52,42 @@ def free() -> Iterator[SimNode]:
 
 
 def command(node: SimNode, stamp_ns: int, speeds: list[float] | None = None) -> None:
-    msg = conversions.speeds_msg(stamp_ns=stamp_ns, names=node.names, speeds=[0.0] * 4)
+    msg = conversions.speeds_msg(stamp_ns=stamp_ns, names=node.links[0].names, speeds=[0.0] * 4)
     msg.velocity = list(speeds if speeds is not None else [HOVER + 10.0] * 4)
-    node._on_command(msg)
+    node.links[0].on_command(msg)
 
 
 def advance(node: SimNode, steps: int = 1) -> None:
     for _ in range(steps):
-        node.sim.step(node.command)
+        node.fleet.step([link.command for link in node.links])
 
 
 def test_a_command_for_the_current_step_is_applied(lockstep: SimNode) -> None:
     command(lockstep, 0)
-    assert lockstep.answered_ns == 0
-    np.testing.assert_allclose(lockstep.command, [HOVER + 10.0] * 4)
+    assert lockstep.links[0].answered_ns == 0
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER + 10.0] * 4)
 
 
 def test_a_command_from_the_future_is_ignored(lockstep: SimNode) -> None:
     command(lockstep, 2_000_000)
-    assert lockstep.answered_ns == -1
-    np.testing.assert_allclose(lockstep.command, [HOVER] * 4)
+    assert lockstep.links[0].answered_ns == -1
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER] * 4)
     assert lockstep.log.counts == {"future": 1}
 
 
 def test_a_command_from_the_past_is_ignored_in_lockstep(lockstep: SimNode) -> None:
     advance(lockstep, 2)
     command(lockstep, 2_000_000)  # answers a step that is gone
-    assert lockstep.answered_ns == -1
+    assert lockstep.links[0].answered_ns == -1
     assert lockstep.log.counts == {"stale": 1}
 
 
 def test_free_running_takes_late_commands_but_not_out_of_order(free: SimNode) -> None:
     advance(free, 5)
     command(free, 6_000_000, [HOVER + 1.0] * 4)  # late (sim is at 10 ms): normal when free-running
-    np.testing.assert_allclose(free.command, [HOVER + 1.0] * 4)
+    np.testing.assert_allclose(free.links[0].command, [HOVER + 1.0] * 4)
     command(free, 4_000_000, [HOVER + 2.0] * 4)  # older than the one applied
-    np.testing.assert_allclose(free.command, [HOVER + 1.0] * 4)
+    np.testing.assert_allclose(free.links[0].command, [HOVER + 1.0] * 4)
     assert free.log.counts == {"order": 1}
     command(free, 12_000_000)
     assert free.log.counts == {"order": 1, "future": 1}
@@ -108,15 +108,15 @@ def test_a_malformed_command_is_rejected_and_the_last_valid_one_held(
 ) -> None:
     command(lockstep, 0, [HOVER + 5.0] * 4)
     command(lockstep, 0, speeds)
-    np.testing.assert_allclose(lockstep.command, [HOVER + 5.0] * 4)
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER + 5.0] * 4)
     assert f"command rejected, holding the last: {text}" in capfd.readouterr().err
-    assert lockstep.answered_ns == 0  # a rejected answer still answers: the run does not stall on it
+    assert lockstep.links[0].answered_ns == 0  # a rejected answer still answers: the run does not stall on it
 
 
 def test_wrong_rotor_names_are_rejected(lockstep: SimNode, capfd: pytest.CaptureFixture[str]) -> None:
-    msg = conversions.speeds_msg(stamp_ns=0, names=list(reversed(lockstep.names)), speeds=[HOVER + 3.0] * 4)
-    lockstep._on_command(msg)
-    np.testing.assert_allclose(lockstep.command, [HOVER] * 4)
+    msg = conversions.speeds_msg(stamp_ns=0, names=list(reversed(lockstep.links[0].names)), speeds=[HOVER + 3.0] * 4)
+    lockstep.links[0].on_command(msg)
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER] * 4)
     assert "command rejected, holding the last: rotor names must be" in capfd.readouterr().err
 
 
@@ -125,7 +125,7 @@ def test_a_command_above_the_maximum_is_clamped_by_the_motors(lockstep: SimNode)
     command(lockstep, 0, [10 * top] * 4)
     assert lockstep.log.counts == {"clamped": 1}
     for _ in range(200):  # 0.4 s: many motor time constants
-        frame = lockstep.sim.step(lockstep.command)
+        frame = lockstep.fleet.step([lockstep.links[0].command])[0]
     np.testing.assert_allclose(frame.motor_speeds, [top] * 4, rtol=1e-6)
 
 
@@ -135,13 +135,13 @@ def test_a_flood_of_bad_commands_is_logged_once(lockstep: SimNode) -> None:
     kind = next(iter(lockstep.log.counts))
     assert lockstep.log.counts[kind] == 10_000
     assert lockstep.log.logged[kind] == 1  # rate-limited: one line per second of wall time at most
-    np.testing.assert_allclose(lockstep.command, [HOVER] * 4)
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER] * 4)
 
 
 def test_after_a_timeout_with_hold_commands_are_ignored(lockstep: SimNode) -> None:
-    lockstep.controller_lost = True
+    lockstep.links[0].controller_lost = True
     command(lockstep, 0)
-    np.testing.assert_allclose(lockstep.command, [HOVER] * 4)
+    np.testing.assert_allclose(lockstep.links[0].command, [HOVER] * 4)
     assert lockstep.log.counts == {"lost": 1}
 
 
@@ -156,8 +156,8 @@ def set_one(node: SimNode, name: str, value: object) -> tuple[bool, str]:
 @pytest.mark.parametrize(
     ("name", "value", "check"),
     [
-        ("crash_speed", 3.5, lambda n: n.detector.limits.crash_speed == 3.5),
-        ("flip_tilt", 45.0, lambda n: math.isclose(n.detector.limits.flip_tilt, math.pi / 4)),
+        ("crash_speed", 3.5, lambda n: n.links[0].detector.limits.crash_speed == 3.5),
+        ("flip_tilt", 45.0, lambda n: math.isclose(n.links[0].detector.limits.flip_tilt, math.pi / 4)),
         ("lockstep_timeout", 2.5, lambda n: n.settings.lockstep_timeout == 2.5),
         ("resend_period", 0.05, lambda n: n.settings.resend_period == 0.05),
         ("real_time_factor", 3.0, lambda n: n.settings.real_time_factor == 3.0),
