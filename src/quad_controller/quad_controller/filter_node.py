@@ -22,8 +22,8 @@ from .gains import load_gains
 
 
 class FilterNode(Node):
-    def __init__(self, *, context: Context | None = None) -> None:
-        super().__init__("filter_node", context=context)
+    def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
+        super().__init__("filter_node", context=context, cli_args=cli_args)
         self.declare_parameter(
             "gains_file", "", ParameterDescriptor(description="controller file; empty = config/controller/pid.yaml")
         )

@@ -33,8 +33,8 @@ class AttitudeSource(enum.Enum):
 
 
 class PidNode(Node):
-    def __init__(self, *, context: Context | None = None) -> None:
-        super().__init__("pid_node", context=context)
+    def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
+        super().__init__("pid_node", context=context, cli_args=cli_args)
         declare = {
             "params_file": ("", "vehicle parameter file; empty = the bundled Hummingbird"),
             "gains_file": ("", "controller gains file; empty = config/controller/pid.yaml"),

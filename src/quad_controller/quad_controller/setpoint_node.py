@@ -6,12 +6,15 @@ the controller can wait for the setpoint of exactly the step it is closing.
 
 from __future__ import annotations
 
+import math
+
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.context import Context
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from quad_msgs_bridge import contract, conversions
+from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import run_node
 
@@ -20,14 +23,20 @@ from .scenario import load_scenario
 
 
 class SetpointNode(Node):
-    def __init__(self, *, context: Context | None = None) -> None:
-        super().__init__("setpoint_node", context=context)
+    def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
+        super().__init__("setpoint_node", context=context, cli_args=cli_args)
         self.declare_parameter(
             "scenario", "paper", ParameterDescriptor(description="scenario name in config/scenarios/ or a path")
         )
         self.declare_parameter("time_offset", 0.0, ParameterDescriptor(description="s added to sim time"))
+        self.declare_parameter(
+            "offset",
+            [0.0, 0.0, 0.0],
+            ParameterDescriptor(description="[x, y, z] m added to the setpoint position (e.g. a place in a swarm)"),
+        )
         self.scenario = load_scenario(resolve("scenarios", str(self.get_parameter("scenario").value)))
         self.offset_ns = round(float(self.get_parameter("time_offset").value) * 1e9)
+        self.offset = _offset(self.get_parameter("offset").value)
         self.pub = self.create_publisher(
             contract.SETPOINT.msg_type, contract.SETPOINT.name, contract.SETPOINT.publisher_qos
         )
@@ -39,9 +48,23 @@ class SetpointNode(Node):
         sp = self.scenario.setpoint_at((stamp_ns + self.offset_ns) * 1e-9)
         self.pub.publish(
             conversions.setpoint_msg(
-                stamp_ns=stamp_ns, altitude=sp.z, orientation=euler_to_quaternion(sp.roll, sp.pitch, sp.yaw)
+                stamp_ns=stamp_ns,
+                altitude=sp.z + self.offset[2],
+                orientation=euler_to_quaternion(sp.roll, sp.pitch, sp.yaw),
+                x=self.offset[0],
+                y=self.offset[1],
             )
         )
+
+
+def _offset(value: object) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in value)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ConfigError(f"offset: expected [x, y, z] in m, got {value!r}") from None
+    if not all(math.isfinite(v) for v in (x, y, z)):
+        raise ConfigError(f"offset: expected finite numbers (m), got {[x, y, z]}")
+    return x, y, z
 
 
 def main(args: list[str] | None = None) -> int:

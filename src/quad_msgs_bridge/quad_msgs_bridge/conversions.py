@@ -171,10 +171,13 @@ class SetpointReading:
     orientation: np.ndarray  # xyzw
 
 
-def setpoint_msg(*, stamp_ns: int, altitude: float, orientation: Vector) -> PoseStamped:
+def setpoint_msg(*, stamp_ns: int, altitude: float, orientation: Vector, x: float = 0.0, y: float = 0.0) -> PoseStamped:
+    """x, y (m, odom) are carried for controllers that hold a position; ours holds altitude and attitude."""
     msg = PoseStamped()
     msg.header.stamp = ns_to_stamp(stamp_ns)
     msg.header.frame_id = WORLD_FRAME
+    msg.pose.position.x = float(x)
+    msg.pose.position.y = float(y)
     msg.pose.position.z = float(altitude)
     _set_quat(msg.pose.orientation, orientation)
     return msg
