@@ -31,7 +31,8 @@ def test_per_step_split_is_parsed_from_the_simulators_line() -> None:
     ("argv", "match"),
     [
         (["--repeats", "0"], r"--repeats must be >= 1, got 0"),
-        (["--duration", "0"], r"--duration and --physics-seconds must be > 0"),
+        (["--duration", "0"], r"--duration, --swarm-duration and --physics-seconds must be > 0"),
+        (["--swarm-duration", "-1"], r"--duration, --swarm-duration and --physics-seconds must be > 0"),
     ],
 )
 def test_bad_arguments(argv: list[str], match: str, tmp_path: Path) -> None:
@@ -67,6 +68,8 @@ def fake_report() -> dict[str, object]:
             }
             for m in bench.MODES
         },
+        "swarm_duration": 2.0,
+        "swarm": {"1": {"real_time_factor": stat}, "4": {"real_time_factor": stat}},  # 16 not measured
     }
     report["targets"] = [
         {**t.__dict__, "met": t.met}
@@ -83,13 +86,17 @@ def test_the_report_says_which_targets_are_missed_and_why() -> None:
     assert "| multi-process, recorder on | 2.00 (1.50 - 2.50) | - |" in text
     assert "| multi-process lockstep, recorder on | 2.00 | >= 3 x real time | no | each step crosses" in text
     assert "| rate kept with the recorder on (multi-process) | 1.00 | >= 0.75 of recorder off | yes |  |" in text
-    assert "| 16 vehicles, composed lockstep | not measured | >= 1 x real time | - |" in text
+    assert "| 16 vehicles, composed lockstep, recorder on | not measured | >= 1 x real time | - |" in text
+    assert "recorder on, 2 s of sim time" in text
+    assert "| 4 | 2.00 (1.50 - 2.50) | - | - | - / - / - |" in text
     assert "gym-pybullet-drones" in text
 
 
 def test_physics_only_run_writes_both_files(tmp_path: Path) -> None:
-    args = argparse.Namespace(repeats=1, duration=1.0, physics_seconds=0.05, out=tmp_path, skip_graph=True)
+    args = argparse.Namespace(
+        repeats=1, duration=1.0, physics_seconds=0.05, swarm_duration=1.0, out=tmp_path, skip_graph=True
+    )
     assert bench.bench(args) == 0
     text = (tmp_path / "benchmarks.md").read_text()
-    assert "| bare PyBullet stepSimulation |" in text and "(not run: --skip-graph)" in text
+    assert "| bare PyBullet stepSimulation |" in text and text.count("(not run: --skip-graph)") == 2
     assert (tmp_path / "benchmarks.json").read_text().startswith("{")

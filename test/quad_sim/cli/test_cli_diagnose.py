@@ -35,3 +35,12 @@ def test_a_node_that_never_published() -> None:
     assert stall is not None and stall.stage.node == "pid_node"
     assert "published command/motor_speed nothing" in stall.describe()
     assert stall.describe("my_controller").startswith("my_controller stopped answering")
+
+
+def test_a_vehicle_of_a_swarm_is_named_with_its_namespace() -> None:
+    stall = find_stall(stamps(SIM, SIM, SIM - 2_000_000), SIM, namespace="quad1")
+    assert stall is not None and stall.namespace == "quad1"
+    assert stall.describe() == (
+        "quad1/pid_node stopped answering: it published quad1/command/motor_speed up to 1.998 s, "
+        "the simulator waited at 2.000 s"
+    )

@@ -96,6 +96,13 @@ def test_node_command() -> None:
     assert node_command(NodeSpec("n", "m")) == [sys.executable, "-m", "m", "--ros-args", "-r", "__node:=n"]
 
 
+def test_a_namespaced_node_is_placed_under_its_namespace() -> None:
+    spec = NodeSpec("pid_node", "quad_controller.pid_node", {}, "PidNode", "quad1")
+    assert spec.key == "quad1/pid_node"
+    assert node_command(spec)[3:] == ["--ros-args", "-r", "__node:=pid_node", "-r", "__ns:=/quad1"]
+    assert NodeSpec("sim_node", "m").key == "sim_node"
+
+
 def test_graph_env() -> None:
     env = graph_env({"ROS_LOCALHOST_ONLY": "1", "PATH": "/bin"})
     assert env == {

@@ -69,6 +69,15 @@ def test_fly_other_options() -> None:
     assert args.lockstep_timeout == 5.0
 
 
+def test_fly_one_vehicle_by_default_and_a_swarm_when_asked() -> None:
+    args = build_parser().parse_args(["fly"])
+    assert (args.vehicles, args.formation, args.spacing, args.stagger) == (1, "line", 1.0, 0.0)
+    args = build_parser().parse_args(
+        ["fly", "--vehicles", "4", "--formation", "grid", "--spacing", "2", "--stagger", "0.5"]
+    )
+    assert (args.vehicles, args.formation, args.spacing, args.stagger) == (4, "grid", 2.0, 0.5)
+
+
 def test_run_keeps_the_remainder() -> None:
     args = build_parser().parse_args(["run", "quad_sim", "sim_node", "--ros-args", "-p", "x:=1"])
     assert (args.verb, args.package, args.executable) == ("run", "quad_sim", "sim_node")
@@ -89,6 +98,11 @@ def test_run_keeps_the_remainder() -> None:
         (["fly", "--realtime", "fast"], "argument --realtime: not a number: 'fast'"),
         (["fly", "--attitude-source", "gps"], "argument --attitude-source: invalid choice: 'gps'"),
         (["fly", "--bogus"], "unrecognized arguments: --bogus"),
+        (["fly", "--vehicles", "0"], "argument --vehicles: must be at least 1, got 0"),
+        (["fly", "--vehicles", "2.5"], "argument --vehicles: not a whole number: '2.5'"),
+        (["fly", "--formation", "circle"], "argument --formation: invalid choice: 'circle'"),
+        (["fly", "--spacing", "0"], "argument --spacing: must be a finite number > 0, got 0"),
+        (["fly", "--stagger", "-0.5"], "argument --stagger: must be a finite number >= 0, got -0.5"),
         (["run", "quad_sim"], "the following arguments are required: executable"),
     ],
 )

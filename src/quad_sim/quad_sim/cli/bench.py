@@ -23,6 +23,14 @@ MODES: dict[str, tuple[str, ...]] = {
     "composed, recorder off": ("--composed", "--no-record"),
 }
 
+# Scaling with the number of vehicles: composed (one process), recorder on, as a user flies.
+SWARM_SIZES = (1, 4, 16)
+
+
+def swarm_mode(n: int) -> tuple[str, ...]:
+    return ("--composed", "--vehicles", str(n), "--formation", "grid")
+
+
 PEERS = (
     "gym-pybullet-drones: about 16x real time for one drone (240 Hz physics, 48 Hz control, no ROS)",
     "PX4 SITL in lockstep: 3-4x on notebooks, 6-10x on desktops (250 Hz)",
@@ -34,14 +42,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=6.0, help="sim seconds of each flight (default 6: the paper)")
     parser.add_argument("--physics-seconds", type=float, default=2.0, help="wall seconds per physics measurement")
     parser.add_argument("--out", type=Path, default=Path("docs"), help="directory for benchmarks.json and .md")
+    parser.add_argument(
+        "--swarm-duration", type=float, default=2.0, help="sim seconds of each many-vehicle flight (default 2)"
+    )
     parser.add_argument("--skip-graph", action="store_true", help="physics only (no ROS graph runs)")
 
 
 def bench(args: argparse.Namespace) -> int:
     if args.repeats < 1:
         raise CliError(f"--repeats must be >= 1, got {args.repeats}")
-    if not args.duration > 0 or not args.physics_seconds > 0:
-        raise CliError("--duration and --physics-seconds must be > 0")
+    if not args.duration > 0 or not args.physics_seconds > 0 or not args.swarm_duration > 0:
+        raise CliError("--duration, --swarm-duration and --physics-seconds must be > 0")
     from .. import bench as core
 
     say = _say
@@ -81,6 +92,17 @@ def bench(args: argparse.Namespace) -> int:
                 say(f"graph: {mode}: run {i + 1}/{args.repeats}: {run.real_time_factor:.2f}x real time")
             graph[mode] = _summarise(runs, core.Stat)
     report["graph"] = graph
+    swarm: dict[str, Any] = {}
+    if not args.skip_graph:
+        for n in SWARM_SIZES:
+            runs = []
+            for i in range(args.repeats):
+                run = core.fly_once(swarm_mode(n), duration=args.swarm_duration)
+                runs.append(run)
+                say(f"swarm: {n} vehicles: run {i + 1}/{args.repeats}: {run.real_time_factor:.2f}x real time")
+            swarm[str(n)] = _summarise(runs, core.Stat)
+    report["swarm"] = swarm
+    report["swarm_duration"] = args.swarm_duration
     report["targets"] = [asdict(t) | {"met": t.met} for t in _targets(report, core.Target)]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "benchmarks.json").write_text(core.to_json(report) + "\n")
@@ -102,6 +124,12 @@ def _summarise(runs: list[Any], stat: Any) -> dict[str, Any]:
 def _median(report: dict[str, Any], mode: str, field: str = "real_time_factor") -> float | None:
     entry = (report.get("graph") or {}).get(mode) or {}
     value = entry.get(field)
+    return None if value is None else float(value["median"])
+
+
+def _swarm_median(report: dict[str, Any], n: int) -> float | None:
+    entry = (report.get("swarm") or {}).get(str(n)) or {}
+    value = entry.get("real_time_factor")
     return None if value is None else float(value["median"])
 
 
@@ -142,12 +170,12 @@ def _targets(report: dict[str, Any], target: Any) -> list[Any]:
             "the recorder shares the fly process with the monitor and adds readers to every topic",
         ),
         target(
-            "16 vehicles, composed lockstep",
-            None,
+            "16 vehicles, composed lockstep, recorder on",
+            _swarm_median(report, 16),
             1.0,
             "x real time",
-            "several vehicles in one world exist without ROS (see the physics table: 16 vehicles run about 1x "
-            "real time before any message is sent), but sim_node and fly do not drive them yet",
+            "every vehicle adds its own chain of messages to the one thread (see the per-step split, which grows "
+            "with the vehicles), and the physics alone of 16 vehicles is near 1x already (the physics table)",
         ),
     ]
 
@@ -177,17 +205,21 @@ def render_markdown(report: dict[str, Any]) -> str:
         "| mode | real-time factor | start-up, s | peak memory, MB | per step: physics / publish / wait, us |",
         "|---|---|---|---|---|",
     ]
-    for mode, entry in (report.get("graph") or {}).items():
-        split = " / ".join(_fmt(entry.get(k), 0, median_only=True) for k in ("physics_us", "publish_us", "wait_us"))
-        lines.append(
-            f"| {mode} | {_fmt(entry['real_time_factor'], 2)} | {_fmt(entry.get('startup_time'), 2)} | "
-            f"{_fmt(entry.get('peak_memory_mb'), 0)} | {split} |"
-        )
-    if not report.get("graph"):
-        lines.append("| (not run: --skip-graph) | | | | |")
+    lines += _graph_rows(report.get("graph") or {})
     lines += [
         "",
         "Peak memory is the sum of every process's own peak (VmHWM), an upper bound of the graph's peak.",
+        "",
+        f"## Many vehicles: the paper's test for each, composed lockstep, recorder on, "
+        f"{report.get('swarm_duration', 0):g} s of sim time",
+        "",
+        "Vehicles in a grid 1 m apart, each with its own filter, controller and setpoints under quad<i>/.",
+        "",
+        "| vehicles | real-time factor | start-up, s | peak memory, MB | per step: physics / publish / wait, us |",
+        "|---|---|---|---|---|",
+    ]
+    lines += _graph_rows({f"{n}": entry for n, entry in (report.get("swarm") or {}).items()})
+    lines += [
         "",
         "## Targets",
         "",
@@ -203,6 +235,17 @@ def render_markdown(report: dict[str, Any]) -> str:
     lines += [f"- {p}" for p in PEERS]
     lines.append("")
     return "\n".join(lines)
+
+
+def _graph_rows(entries: dict[str, Any]) -> list[str]:
+    rows = []
+    for mode, entry in entries.items():
+        split = " / ".join(_fmt(entry.get(k), 0, median_only=True) for k in ("physics_us", "publish_us", "wait_us"))
+        rows.append(
+            f"| {mode} | {_fmt(entry['real_time_factor'], 2)} | {_fmt(entry.get('startup_time'), 2)} | "
+            f"{_fmt(entry.get('peak_memory_mb'), 0)} | {split} |"
+        )
+    return rows or ["| (not run: --skip-graph) | | | | |"]
 
 
 def _fmt(value: dict[str, float] | None, digits: int, *, median_only: bool = False) -> str:

@@ -27,8 +27,8 @@ from .graph import NodeSpec
 
 
 def write_params_file(specs: Sequence[NodeSpec], path: Path) -> Path:
-    """One ``/<node>: ros__parameters:`` section per node: what --params-file takes."""
-    data = {f"/{spec.name}": {"ros__parameters": dict(spec.parameters)} for spec in specs}
+    """One ``/<namespace>/<node>: ros__parameters:`` section per node: what --params-file takes."""
+    data = {f"/{spec.key}": {"ros__parameters": dict(spec.parameters)} for spec in specs}
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 
@@ -37,7 +37,8 @@ def build_node(spec: NodeSpec) -> Node:
     if not spec.node_class:
         raise CliError(f"{spec.name}: no node class to run in-process (NodeSpec.node_class)")
     cls = getattr(importlib.import_module(spec.module), spec.node_class)
-    node: Node = cls()
+    # The same remapping rules as the node's own process gets: its name and namespace.
+    node: Node = cls(cli_args=["--ros-args", *spec.remaps()])
     return node
 
 

@@ -34,20 +34,25 @@ class Stall:
     stage: Stage
     last_ns: int | None  # newest stamp it published; None: nothing at all
     sim_ns: int
+    namespace: str = ""  # the vehicle's, with several vehicles in the world
 
     def describe(self, node: str | None = None) -> str:
-        who = node or self.stage.node
+        prefix = f"{self.namespace}/" if self.namespace else ""
+        who = node or prefix + self.stage.node
         last = "nothing" if self.last_ns is None else f"up to {self.last_ns / 1e9:.3f} s"
         return (
-            f"{who} stopped answering: it published {self.stage.topic} {last}, "
+            f"{who} stopped answering: it published {prefix}{self.stage.topic} {last}, "
             f"the simulator waited at {self.sim_ns / 1e9:.3f} s"
         )
 
 
-def find_stall(newest: Mapping[str, int | None], sim_ns: int, chain: Sequence[Stage] = CHAIN) -> Stall | None:
+def find_stall(
+    newest: Mapping[str, int | None], sim_ns: int, chain: Sequence[Stage] = CHAIN, *, namespace: str = ""
+) -> Stall | None:
     """The first stage behind sim time whose inputs are all current; None if none is behind.
 
-    ``newest`` maps each stage's topic to the newest stamp seen on it (None: none yet).
+    ``newest`` maps each stage's topic to the newest stamp seen on it (None: none yet), for
+    the vehicle under ``namespace`` (the Stall names its nodes and topics under it).
     """
 
     def is_behind(topic: str) -> bool:
@@ -57,5 +62,5 @@ def find_stall(newest: Mapping[str, int | None], sim_ns: int, chain: Sequence[St
     behind = {s.topic for s in chain if is_behind(s.topic)}
     for stage in chain:
         if stage.topic in behind and not (set(stage.inputs) & behind):
-            return Stall(stage, newest.get(stage.topic), sim_ns)
+            return Stall(stage, newest.get(stage.topic), sim_ns, namespace)
     return None

@@ -34,7 +34,9 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 
+from ..formation import Formation, formation_positions
 from ..sim_settings import TimeoutPolicy
+from ..sim_vehicle import vehicle_namespaces
 from .bag.recorder import Recorder
 from .composed import ComposedGraph, write_params_file
 from .diagnose import Stall, find_stall
@@ -45,6 +47,7 @@ from .monitor import Monitor
 from .summary import Summary, summarize
 
 SENSOR_RATE = 500.0
+RUN_WIDE = ("steps", "sim_time", "wall_time", "real_time_factor")  # Summary fields shared by every vehicle
 
 
 def _positive_float(text: str) -> float:
@@ -68,6 +71,17 @@ def _number(text: str) -> float:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def _vehicle_count(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
+    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -125,6 +139,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="run every node in this process on one executor (same nodes, parameters and topics)",
     )
+    parser.add_argument(
+        "--vehicles",
+        type=_vehicle_count,
+        default=1,
+        metavar="N",
+        help="N vehicles in one world, vehicle i under the namespace quad<i> with its own filter, "
+        "controller and setpoints (default 1: no namespace)",
+    )
+    parser.add_argument(
+        "--formation",
+        choices=[f.value for f in Formation],
+        default=Formation.LINE.value,
+        help="where the vehicles start: in a line along +x (default) or a grid; vehicle 0 at the scenario's start",
+    )
+    parser.add_argument(
+        "--spacing", type=_positive_float, default=1.0, metavar="M", help="m between neighbours (default 1)"
+    )
+    parser.add_argument(
+        "--stagger",
+        type=_non_negative_float,
+        default=0.0,
+        metavar="DZ",
+        help="vehicle i's altitude setpoints are raised by i * DZ m (default 0), so each flies its own scenario",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -153,22 +191,26 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         # wait for all of them so the run is whole from step 0.
         "wait_for_subscribers": 2 if args.no_record else 3,
     }
+    if args.vehicles > 1:
+        sim.update(vehicles=int(args.vehicles), formation=str(args.formation), spacing=float(args.spacing))
     if args.params_file:
         sim["params_file"] = str(args.params_file)
     pid: dict[str, object] = {**common, "attitude_source": args.attitude_source, "wait_for_setpoint": lockstep}
     if args.params_file:
         pid["params_file"] = str(args.params_file)
-    return [
-        NodeSpec("sim_node", "quad_sim.sim_node", sim, "SimNode"),
-        NodeSpec("filter_node", "quad_controller.filter_node", dict(common), "FilterNode"),
-        NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode"),
-        NodeSpec(
-            "setpoint_node",
-            "quad_controller.setpoint_node",
-            {**common, "scenario": str(scenario_path)},
-            "SetpointNode",
-        ),
-    ]
+    specs = [NodeSpec("sim_node", "quad_sim.sim_node", sim, "SimNode")]
+    # The sim node places vehicle i by the same formation rule, so its setpoints follow it.
+    places = formation_positions(args.vehicles, Formation(args.formation), float(args.spacing))
+    for i, (ns, (dx, dy, _)) in enumerate(zip(vehicle_namespaces(args.vehicles), places, strict=True)):
+        setpoint: dict[str, object] = {**common, "scenario": str(scenario_path)}
+        if ns:
+            setpoint["offset"] = [dx, dy, i * float(args.stagger)]
+        specs += [
+            NodeSpec("filter_node", "quad_controller.filter_node", dict(common), "FilterNode", ns),
+            NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode", ns),
+            NodeSpec("setpoint_node", "quad_controller.setpoint_node", setpoint, "SetpointNode", ns),
+        ]
+    return specs
 
 
 def _default_speed(scenario: Scenario) -> float:
@@ -229,7 +271,7 @@ def _fly(
         # One section per node, as ros2 launch hands out parameters; kept with the run.
         ros_args += ["--ros-args", "--params-file", str(write_params_file(specs, out / "params.yaml"))]
     rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-    monitor = Monitor()
+    monitor = Monitor(namespaces=vehicle_namespaces(args.vehicles))
     # Composed, the chain's own nodes share this executor: QUADSIM_EXECUTOR picks it (as for a node).
     kind = ExecutorKind(os.environ.get("QUADSIM_EXECUTOR", "events")) if args.composed else ExecutorKind.SINGLE_THREADED
     executor = make_executor(kind)
@@ -286,18 +328,28 @@ def _fly(
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
     }
+    wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
+    summaries: dict[str, Summary] = {}
     try:
-        wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
-        summary = summarize(monitor.record, wall_time=wall, sensor_period=1.0 / SENSOR_RATE)
+        for ns, record in monitor.records.items():
+            summaries[ns] = summarize(record, wall_time=wall, sensor_period=1.0 / SENSOR_RATE)
     except ValueError as exc:
         # Stopped before the first steps: say so in the file rather than leave none.
         data["summary_error"] = str(exc)
         (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
         _say(f"no figures: {exc}", args, force=True)
     else:
-        data.update(summary.to_dict())
+        if "" in summaries:  # a lone vehicle: its figures at the top, as ever
+            data.update(summaries[""].to_dict())
+        else:
+            # The run's pace is the world's, the same for every vehicle: at the top, as for one.
+            first = next(iter(summaries.values()))
+            data.update({k: getattr(first, k) for k in RUN_WIDE})
+            data["vehicles"] = {ns: summary.to_dict() for ns, summary in summaries.items()}
         (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
-        _print_summary(summary, out)
+        for ns, summary in summaries.items():
+            _print_summary(summary, ns)
+        print(f"summary: {out / 'summary.json'}", flush=True)
     if recorder is not None and not args.no_plot and "summary_error" not in data:
         _plot(out, args)
     if outcome.interrupted or ctrl_c.requested:  # the latter: a Ctrl-C while drawing the figures
@@ -310,13 +362,15 @@ def _fly(
 
 
 def _plot(out: Path, args: argparse.Namespace) -> None:
-    """The paper's Fig. 7 and 8 (and filter vs truth), from the bag alone, like `quadsim plot`."""
+    """The paper's Fig. 7 and 8 (and filter vs truth), from the bag alone, like `quadsim plot`;
+    with several vehicles, each vehicle's in DIR/<namespace>/."""
     from .bagdata import read_flight
     from .plot import write_figures
 
-    data = read_flight(out / "bag")
-    for path in write_figures(data, out, progress=lambda line: _say(line, args)):
-        print(f"figure: {path}", flush=True)
+    for ns in vehicle_namespaces(args.vehicles):
+        data = read_flight(out / "bag", ns)
+        for path in write_figures(data, out / ns, progress=lambda line: _say(line, args)):
+            print(f"figure: {path}", flush=True)
 
 
 def _watch(
@@ -352,7 +406,7 @@ def _watch(
         if dead:
             r = dead[0]
             raise CliError(
-                f"{r.spec.name} exited with code {r.process.returncode}; last lines of {r.log_path}:\n{r.tail()}",
+                f"{r.spec.key} exited with code {r.process.returncode}; last lines of {r.log_path}:\n{r.tail()}",
                 1,
                 status="node_died",
             )
@@ -401,7 +455,7 @@ def _fly_composed(
     try:
         with ComposedGraph(specs, executor) as graph:
             result = graph.run(ctrl_c.event)
-            outcome.node_codes = {spec.name: 0 for spec in specs}
+            outcome.node_codes = {spec.key: 0 for spec in specs}
             outcome.node_codes["sim_node"] = result.code
             # While the nodes exist (the executor may hold their events), and after a Ctrl-C too.
             _drain(executor, received)
@@ -420,14 +474,15 @@ def _report_events(monitor: Monitor, args: argparse.Namespace, outcome: Outcome)
     for event in monitor.events[outcome.reported :]:
         _say(f"\nevent at {event.stamp_ns / 1e9:.3f} s: {event.name}: {event.message}", args, force=True)
         if event.name == contract.EVENT_CONTROLLER_TIMEOUT and outcome.stall is None:
-            outcome.stall = _find_stall(monitor, event.stamp_ns)
+            outcome.stall = _find_stall(monitor, event.stamp_ns, event.values.get("vehicle", ""))
             if outcome.stall is not None:
                 _say(f"  {outcome.stall.describe()}", args, force=True)
     outcome.reported = len(monitor.events)
 
 
-def _find_stall(monitor: Monitor, sim_ns: int | None) -> Stall | None:
-    record = monitor.record
+def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "") -> Stall | None:
+    records = monitor.records
+    record = records.get(namespace, monitor.record)
     if sim_ns is None:
         if not record.clock.stamps:
             return None
@@ -437,7 +492,8 @@ def _find_stall(monitor: Monitor, sim_ns: int | None) -> Stall | None:
         contract.IMU.name: record.estimate.stamps,
         contract.MOTOR_COMMAND.name: record.command.stamps,
     }
-    return find_stall({topic: (stamps[-1] if stamps else None) for topic, stamps in newest.items()}, sim_ns)
+    newest_stamps = {topic: (stamps[-1] if stamps else None) for topic, stamps in newest.items()}
+    return find_stall(newest_stamps, sim_ns, namespace=namespace if namespace in records else "")
 
 
 def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1.0) -> None:
@@ -468,8 +524,9 @@ def _say(text: str, args: argparse.Namespace, *, end: str = "\n", force: bool = 
         print(text, end=end, file=sys.stderr, flush=True)
 
 
-def _print_summary(s: Summary, out: Path) -> None:
-    lines = [
+def _print_summary(s: Summary, namespace: str = "") -> None:
+    lines = [f"{namespace}:"] if namespace else []
+    lines += [
         f"altitude: {s.altitude_start:.3f} -> {s.altitude_setpoint:.3f} m, rise time "
         + (f"{s.altitude_rise_time:.2f} s" if s.altitude_rise_time is not None else "n/a")
         + f", overshoot {s.altitude_overshoot_percent:.1f} %, final error {s.altitude_final_error * 100:.1f} cm",
@@ -486,5 +543,4 @@ def _print_summary(s: Summary, out: Path) -> None:
     lines.append(
         f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
     )
-    lines.append(f"summary: {out / 'summary.json'}")
     print("\n".join(lines), flush=True)

@@ -28,6 +28,17 @@ class NodeSpec:
     module: str  # python -m target; the same code that lib/<package>/<name> runs
     parameters: Mapping[str, object] = field(default_factory=dict)
     node_class: str = ""  # the Node subclass in module, for running it in-process (fly --composed)
+    namespace: str = ""  # e.g. quad1 for a vehicle's own nodes; its topics resolve under it
+
+    @property
+    def key(self) -> str:
+        """The node's name under its namespace (quad1/pid_node): unique within a graph."""
+        return f"{self.namespace}/{self.name}" if self.namespace else self.name
+
+    def remaps(self) -> list[str]:
+        """The --ros-args remapping rules that name the node and place it in its namespace."""
+        rules = ["-r", f"__node:={self.name}"]
+        return rules + (["-r", f"__ns:=/{self.namespace}"] if self.namespace else [])
 
 
 def ros_value(value: object) -> str:
@@ -44,7 +55,7 @@ def ros_value(value: object) -> str:
 
 
 def node_command(spec: NodeSpec) -> list[str]:
-    cmd = [sys.executable, "-m", spec.module, "--ros-args", "-r", f"__node:={spec.name}"]
+    cmd = [sys.executable, "-m", spec.module, "--ros-args", *spec.remaps()]
     for key, value in spec.parameters.items():
         cmd += ["-p", f"{key}:={ros_value(value)}"]
     return cmd
@@ -98,7 +109,7 @@ class Graph:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         try:
             for spec in self.specs:
-                path = self.log_dir / f"{spec.name}.log"
+                path = self.log_dir / f"{spec.key.replace('/', '.')}.log"
                 log = path.open("wb")
                 try:
                     proc = subprocess.Popen(
@@ -120,19 +131,20 @@ class Graph:
     def exited(self) -> list[Running]:
         return [r for r in self.running if r.process.poll() is not None]
 
-    def get(self, name: str) -> Running:
-        return next(r for r in self.running if r.spec.name == name)
+    def get(self, key: str) -> Running:
+        """The node called ``key`` (NodeSpec.key: quad1/pid_node under a namespace)."""
+        return next(r for r in self.running if r.spec.key == key)
 
     def sample_memory(self) -> None:
         """Note each live node's peak resident memory (the kernel's VmHWM) while it still runs."""
         for r in self.running:
             kb = peak_rss_kb(r.process.pid) if r.process.poll() is None else None
             if kb is not None:
-                self.peak_kb[r.spec.name] = max(kb, self.peak_kb.get(r.spec.name, 0))
+                self.peak_kb[r.spec.key] = max(kb, self.peak_kb.get(r.spec.key, 0))
 
     def exit_codes(self) -> dict[str, int | None]:
         """Each node's exit code (negative: the signal that ended it), None while it runs."""
-        return {r.spec.name: r.process.poll() for r in self.running}
+        return {r.spec.key: r.process.poll() for r in self.running}
 
     def stop(self, *, grace: float = 5.0) -> None:
         """SIGINT (the node shuts down cleanly), then SIGTERM, then SIGKILL; our own pids only.

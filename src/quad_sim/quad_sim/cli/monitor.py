@@ -2,13 +2,15 @@
 
 It subscribes like any other client of the contract, so what it holds is what
 went over the wire. Re-sent lockstep steps arrive twice; ``Record`` keeps the
-first of each stamp and counts the rest.
+first of each stamp and counts the rest. With several vehicles it keeps one
+Record per vehicle namespace; /clock and sim/events are global, so every Record
+shares the same clock and events.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -72,53 +74,74 @@ class Monitor(Node):
     /clock, small and needed for the progress line, is decoded at once.
     """
 
-    def __init__(self, name: str = "quadsim_monitor", *, context: Context | None = None) -> None:
+    def __init__(
+        self, name: str = "quadsim_monitor", *, context: Context | None = None, namespaces: Sequence[str] = ("",)
+    ) -> None:
         super().__init__(name, context=context)
-        self._record = Record()
+        if not namespaces:
+            raise ValueError("a monitor needs at least one vehicle namespace ('' for the lone vehicle)")
+        first = Record()
+        self._records = {
+            ns: first if i == 0 else Record(clock=first.clock, clock_raw=first.clock_raw, events=first.events)
+            for i, ns in enumerate(namespaces)
+        }
+        self._record = first
         # Wall clock of the first and the latest /clock message: the run's pace.
         self.first_wall: float | None = None
         self.last_wall: float | None = None
-        self._pending: list[tuple[Callable[[Any], None], Any, bytes]] = []
+        self._pending: list[tuple[Record, Callable[[Record, Any], None], Any, bytes]] = []
         self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.OBSERVER)
         # Few and wanted at once (fly reports them as they come): decoded on arrival.
         self.create_subscription(contract.EVENTS.msg_type, contract.EVENTS.name, self._on_event, contract.OBSERVER)
-        for topic, handler in (
-            (contract.ODOM, self._on_odom),
-            (contract.IMU, self._on_estimate),
-            (contract.MOTOR_SPEEDS, self._on_speeds),
-            (contract.MOTOR_COMMAND, self._on_command),
-            (contract.SETPOINT, self._on_setpoint),
-        ):
-            self.create_subscription(
-                topic.msg_type, topic.name, self._keep(handler, topic.msg_type), contract.OBSERVER, raw=True
-            )
+        for ns, record in self._records.items():
+            for topic, handler in (
+                (contract.ODOM, _on_odom),
+                (contract.IMU, _on_estimate),
+                (contract.MOTOR_SPEEDS, _on_speeds),
+                (contract.MOTOR_COMMAND, _on_command),
+                (contract.SETPOINT, _on_setpoint),
+            ):
+                name = f"{ns}/{topic.name}" if ns else topic.name
+                keep = self._keep(record, handler, topic.msg_type)
+                self.create_subscription(topic.msg_type, name, keep, contract.OBSERVER, raw=True)
 
-    def _keep(self, handler: Callable[[Any], None], msg_type: Any) -> Callable[[bytes], None]:
+    def _keep(self, record: Record, handler: Callable[[Record, Any], None], msg_type: Any) -> Callable[[bytes], None]:
         pending = self._pending
 
         def keep(data: bytes) -> None:
-            pending.append((handler, msg_type, data))
+            pending.append((record, handler, msg_type, data))
 
         return keep
 
-    @property
-    def record(self) -> Record:
-        """Everything received so far, decoded."""
+    def _decode(self) -> None:
         # Take a prefix, not the whole list: an executor thread may append meanwhile.
         n = len(self._pending)
         batch = self._pending[:n]
         del self._pending[:n]
-        for handler, msg_type, data in batch:
-            handler(deserialize_message(data, msg_type))
+        for record, handler, msg_type, data in batch:
+            handler(record, deserialize_message(data, msg_type))
+
+    @property
+    def record(self) -> Record:
+        """Everything received so far, decoded: the first (or only) vehicle's."""
+        self._decode()
         return self._record
+
+    @property
+    def records(self) -> dict[str, Record]:
+        """Everything received so far, decoded, by vehicle namespace ('' for a lone vehicle)."""
+        self._decode()
+        return dict(self._records)
 
     @property
     def received(self) -> int:
         """Messages received so far, re-sends included (cheap: decodes nothing)."""
-        r = self._record
-        return len(self._pending) + sum(
-            x.received for x in (r.clock, r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint)
+        per_vehicle = sum(
+            x.received
+            for r in self._records.values()
+            for x in (r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint)
         )
+        return len(self._pending) + self._record.clock.received + per_vehicle
 
     @property
     def sim_time(self) -> float:
@@ -143,24 +166,29 @@ class Monitor(Node):
         except MessageError as exc:
             self.get_logger().warning(f"{contract.EVENTS.name}: {exc}")
 
-    def _on_odom(self, msg: object) -> None:
-        # Raw fields, not read_odometry: a monitor must keep even a NaN it is shown.
-        p, q = msg.pose.pose.position, msg.pose.pose.orientation  # type: ignore[attr-defined]
-        v, w = msg.twist.twist.linear, msg.twist.twist.angular  # type: ignore[attr-defined]
-        row = [p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z]
-        self._record.odom.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
 
-    def _on_estimate(self, msg: object) -> None:
-        q = msg.orientation  # type: ignore[attr-defined]
-        self._record.estimate.add(conversions.stamp_to_ns(msg.header.stamp), [q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
+def _on_odom(record: Record, msg: object) -> None:
+    # Raw fields, not read_odometry: a monitor must keep even a NaN it is shown.
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation  # type: ignore[attr-defined]
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular  # type: ignore[attr-defined]
+    row = [p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z]
+    record.odom.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
 
-    def _on_speeds(self, msg: object) -> None:
-        self._record.motor_speeds.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
 
-    def _on_command(self, msg: object) -> None:
-        self._record.command.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+def _on_estimate(record: Record, msg: object) -> None:
+    q = msg.orientation  # type: ignore[attr-defined]
+    record.estimate.add(conversions.stamp_to_ns(msg.header.stamp), [q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
 
-    def _on_setpoint(self, msg: object) -> None:
-        q = msg.pose.orientation  # type: ignore[attr-defined]
-        row = [msg.pose.position.z, q.x, q.y, q.z, q.w]  # type: ignore[attr-defined]
-        self._record.setpoint.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
+
+def _on_speeds(record: Record, msg: object) -> None:
+    record.motor_speeds.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+
+
+def _on_command(record: Record, msg: object) -> None:
+    record.command.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+
+
+def _on_setpoint(record: Record, msg: object) -> None:
+    q = msg.pose.orientation  # type: ignore[attr-defined]
+    row = [msg.pose.position.z, q.x, q.y, q.z, q.w]  # type: ignore[attr-defined]
+    record.setpoint.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
