@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,32 +41,56 @@ class MotorModel:
             raise SimConfigError(
                 f"initial rotor speed must be within [{self._min:.3f}, {self._max:.3f}] rad/s, got {speed}"
             )
-        self._w = np.clip(w, self._min, self._max)
+        # Plain floats: on four rotors numpy's per-call overhead is most of the step's cost,
+        # and float arithmetic is the same IEEE arithmetic numpy does element by element.
+        self._w: list[float] = np.clip(w, self._min, self._max).tolist()
 
     @property
     def speeds(self) -> np.ndarray:
         """(n,) current rotor speeds, rad/s (a copy)."""
-        return self._w.copy()
+        return np.array(self._w)
 
-    def step(self, command: np.ndarray) -> np.ndarray:
-        """Advance one dt towards `command` ((n,) rad/s, clamped to the limits); return the new speeds."""
+    @property
+    def speed_list(self) -> list[float]:
+        """The current rotor speeds, rad/s, as floats (a copy)."""
+        return list(self._w)
+
+    def check_command(self, command: np.ndarray | Sequence[float]) -> list[float]:
+        """`command` ((n,) rad/s) clamped to the limits, as floats; SimError if it is not n finite speeds.
+
+        step() does this on every call; a caller holding one command over many steps can check it
+        once and pass the result to advance().
+        """
         cmd = np.asarray(command, dtype=float)
         if cmd.shape != (self._n,):
             raise SimError(f"motor command: expected {self._n} rotor speeds (rad/s), got shape {cmd.shape}")
-        if not np.all(np.isfinite(cmd)):
-            raise SimError(f"motor command: rotor speeds must be finite, got {cmd.tolist()}")
-        cmd = np.clip(cmd, self._min, self._max)
-        alpha = np.where(cmd > self._w, self._alpha_up, self._alpha_down)
-        self._w = self._w + (cmd - self._w) * alpha
-        return self._w.copy()
+        values: list[float] = cmd.tolist()
+        if not all(map(math.isfinite, values)):
+            raise SimError(f"motor command: rotor speeds must be finite, got {values}")
+        lo, hi = self._min, self._max
+        return [min(max(c, lo), hi) for c in values]
+
+    def advance(self, command: list[float]) -> list[float]:
+        """step() for a command that check_command returned: no checks; the new speeds as floats.
+
+        The returned list is the model's own state until the next advance or reset: read it, do not
+        change it.
+        """
+        up, down = self._alpha_up, self._alpha_down
+        self._w = w = [wi + (ci - wi) * (up if ci > wi else down) for wi, ci in zip(self._w, command, strict=True)]
+        return w
+
+    def step(self, command: np.ndarray | Sequence[float]) -> np.ndarray:
+        """Advance one dt towards `command` ((n,) rad/s, clamped to the limits); return the new speeds."""
+        return np.array(self.advance(self.check_command(command)))
 
     def thrusts(self) -> np.ndarray:
         """(n,) thrust of each rotor along body +z, N: cT w^2."""
-        return self._cT * self._w**2
+        return self._cT * np.array(self._w) ** 2
 
     def reaction_torques(self) -> np.ndarray:
         """(n,) reaction torque of each rotor about body +z, N m: sign_i cQ w^2 (+ for CW rotors)."""
-        return self._cQ_signed * self._w**2
+        return self._cQ_signed * np.array(self._w) ** 2
 
 
 def rotor_loads(params: VehicleParams, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -79,3 +104,37 @@ def rotor_loads(params: VehicleParams, speeds: np.ndarray) -> tuple[np.ndarray, 
     forces[:, 2] = params.thrust_coefficient * w2
     torque = np.array([0.0, 0.0, float(np.dot(params.reaction_signs, params.torque_coefficient * w2))])
     return forces, params.rotor_positions, torque
+
+
+class RotorLoads:
+    """rotor_loads for one vehicle as plain lists, with the vehicle's constants read once.
+
+    Called every physics step: VehicleParams builds its rotor arrays anew on every access, and
+    numpy's per-call cost dominates on four rotors. The values are rotor_loads' bit for bit: the
+    same products, and the reaction torque summed in rotor order from 0.0, which is how np.dot
+    (OpenBLAS ddot) sums a short vector; its fused multiply-adds round as a plain sum here,
+    because each product with a sign of +-1 is exact.
+    """
+
+    def __init__(self, params: VehicleParams) -> None:
+        self._cT = params.thrust_coefficient
+        self._cQ = params.torque_coefficient
+        self._signs = params.reaction_signs
+        self._sign_list: list[float] = self._signs.tolist()
+        # Anything else (|sign| != 1, or a vector long enough for ddot's blocked kernel) is left to np.dot.
+        self._plain_sum = len(self._sign_list) < 16 and all(s in (1.0, -1.0) for s in self._sign_list)
+        self.points: list[list[float]] = params.rotor_positions.tolist()
+        """(n,) body-frame points of the thrusts, m: the same for every step."""
+
+    def __call__(self, speeds: list[float]) -> tuple[list[list[float]], list[float]]:
+        """(forces (n,) [0, 0, thrust] N, torque [0, 0, reaction] N m), body frame, at self.points."""
+        cT, cQ = self._cT, self._cQ
+        w2 = [w * w for w in speeds]
+        forces = [[0.0, 0.0, cT * x] for x in w2]
+        if self._plain_sum:
+            tz = 0.0
+            for s, x in zip(self._sign_list, w2, strict=True):
+                tz += s * (cQ * x)
+        else:
+            tz = float(np.dot(self._signs, cQ * np.array(w2)))
+        return forces, [0.0, 0.0, tz]

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
+
+_R = TypeVar("_R")
 
 
 def _frozen(value: Sequence[float] | np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -24,16 +27,25 @@ def _frozen(value: Sequence[float] | np.ndarray, shape: tuple[int, ...], name: s
     return arr
 
 
+def rotation_entries(x: float, y: float, z: float, w: float) -> list[float]:
+    """The nine entries of rotation_matrix, row by row, for building many matrices with one np.array call."""
+    return [
+        1 - 2 * (y * y + z * z),
+        2 * (x * y - z * w),
+        2 * (x * z + y * w),
+        2 * (x * y + z * w),
+        1 - 2 * (x * x + z * z),
+        2 * (y * z - x * w),
+        2 * (x * z - y * w),
+        2 * (y * z + x * w),
+        1 - 2 * (x * x + y * y),
+    ]
+
+
 def rotation_matrix(q: np.ndarray | Sequence[float]) -> np.ndarray:
     """3x3 matrix of the unit quaternion q = (x, y, z, w): body -> world."""
     x, y, z, w = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return np.array(rotation_entries(x, y, z, w)).reshape(3, 3)
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -89,7 +101,7 @@ class RigidBodyState:
         q = np.array(self.orientation, dtype=float)
         norm = float(np.linalg.norm(q)) if q.shape == (4,) else 0.0
         if not np.isfinite(norm) or norm < 1e-9:
-            raise ValueError(f"orientation: expected a non-zero quaternion (x, y, z, w), got {self.orientation!r}")
+            raise bad_quaternion(self.orientation)
         object.__setattr__(self, "orientation", _frozen(q / norm, (4,), "orientation"))
         object.__setattr__(self, "linear_velocity", _frozen(self.linear_velocity, (3,), "linear_velocity"))
         object.__setattr__(self, "angular_velocity", _frozen(self.angular_velocity, (3,), "angular_velocity"))
@@ -170,3 +182,78 @@ class SensorFrame:
     def __post_init__(self) -> None:
         speeds = np.array(self.motor_speeds, dtype=float)
         object.__setattr__(self, "motor_speeds", _frozen(speeds, speeds.shape, "motor_speeds"))
+
+
+# -- unchecked constructors -------------------------------------------------------------
+#
+# The simulators build several records per sensor step from values that are finite, of the
+# right shape and fresh (straight from the engine or just computed). The public constructors'
+# copies and checks cost more than the physics there. These take read-only float arrays
+# instead, typically views of one read-only buffer (readonly_split): a view of a read-only
+# array cannot be made writable, so records may share them, as a state and its odometry share
+# the pose. The records are the same otherwise: same types, shapes and numbers.
+
+
+def readonly_split(values: Sequence[float], sizes: Sequence[int]) -> list[np.ndarray]:
+    """Consecutive read-only views of one new float array of `values`, one view per size."""
+    buffer = np.array(values, dtype=float)
+    buffer.setflags(write=False)
+    views, start = [], 0
+    for size in sizes:
+        views.append(buffer[start : start + size])
+        start += size
+    return views
+
+
+def _record(cls: type[_R], **fields: object) -> _R:
+    # What the dataclass __init__ ends with, minus its __post_init__; the records have no slots.
+    record = object.__new__(cls)
+    record.__dict__.update(fields)
+    return record
+
+
+def bad_quaternion(orientation: object) -> ValueError:
+    """The error RigidBodyState raises for a zero or non-finite quaternion."""
+    return ValueError(f"orientation: expected a non-zero quaternion (x, y, z, w), got {orientation!r}")
+
+
+def unchecked_state(
+    position: np.ndarray, orientation: np.ndarray, linear_velocity: np.ndarray, angular_velocity: np.ndarray
+) -> RigidBodyState:
+    """A RigidBodyState of read-only arrays; the orientation already divided by its norm."""
+    return _record(
+        RigidBodyState,
+        position=position,
+        orientation=orientation,
+        linear_velocity=linear_velocity,
+        angular_velocity=angular_velocity,
+    )
+
+
+def unchecked_imu_sample(linear_acceleration: np.ndarray, angular_velocity: np.ndarray) -> ImuSample:
+    """An ImuSample of read-only arrays."""
+    return _record(ImuSample, linear_acceleration=linear_acceleration, angular_velocity=angular_velocity)
+
+
+def imu_sample_of(linear_acceleration: Sequence[float], angular_velocity: Sequence[float]) -> ImuSample:
+    """An ImuSample of two 3-vectors given as floats."""
+    accel, gyro = readonly_split([*linear_acceleration, *angular_velocity], (3, 3))
+    return _record(ImuSample, linear_acceleration=accel, angular_velocity=gyro)
+
+
+def unchecked_odometry(
+    position: np.ndarray, orientation: np.ndarray, linear_velocity: np.ndarray, angular_velocity: np.ndarray
+) -> Odometry:
+    """An Odometry of read-only arrays (twist in the body frame, as Odometry.from_state)."""
+    return _record(
+        Odometry,
+        position=position,
+        orientation=orientation,
+        linear_velocity=linear_velocity,
+        angular_velocity=angular_velocity,
+    )
+
+
+def unchecked_frame(stamp_ns: int, imu: ImuSample, odometry: Odometry, motor_speeds: np.ndarray) -> SensorFrame:
+    """A SensorFrame of a read-only motor speed array."""
+    return _record(SensorFrame, stamp_ns=stamp_ns, imu=imu, odometry=odometry, motor_speeds=motor_speeds)
