@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -42,6 +43,24 @@ class PhysicsBackend(Protocol):
     def close(self) -> None:
         """Release the engine; further calls are undefined."""
         ...
+
+
+# A state as the engine reports it: (position, orientation (x, y, z, w), linear velocity,
+# angular velocity), world frame, plain floats; the quaternion is not normalised yet.
+RawState = tuple[Sequence[float], Sequence[float], Sequence[float], Sequence[float]]
+
+
+class ListStepBackend(PhysicsBackend, Protocol):
+    """A backend with a cheaper step for loads that are plain lists; Simulator uses it when present.
+
+    step_lists(forces, points, torque) must be step() then state() in effect, given the same loads
+    as lists ((n, 3), (n, 3), (3,)), and return the new state as a RawState: the numbers that
+    state() would put in its RigidBodyState before normalising the quaternion.
+    """
+
+    def step_lists(
+        self, forces: Sequence[Sequence[float]], points: Sequence[Sequence[float]], torque: Sequence[float]
+    ) -> RawState: ...
 
 
 class BackendKind(enum.Enum):

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 
+from .backend import RawState
 from .errors import SimConfigError, SimError
 from .state import RigidBodyState
 from .urdf import write_urdf
@@ -77,9 +78,28 @@ def apply_loads(cid: int, body: int, forces_body: np.ndarray, points_body: np.nd
 
     LINK_FRAME on the base: force and point are both in the base (centre-of-mass) frame.
     """
-    for force, point in zip(forces_body.tolist(), points_body.tolist(), strict=True):
-        p.applyExternalForce(body, -1, force, point, p.LINK_FRAME, physicsClientId=cid)
-    p.applyExternalTorque(body, -1, torque_body.tolist(), p.LINK_FRAME, physicsClientId=cid)
+    apply_load_lists(cid, body, forces_body.tolist(), points_body.tolist(), torque_body.tolist())
+
+
+def apply_load_lists(
+    cid: int, body: int, forces: Sequence[Sequence[float]], points: Sequence[Sequence[float]], torque: Sequence[float]
+) -> None:
+    """apply_loads for loads that are already plain lists: Bullet sees the same calls and numbers.
+
+    The client id goes by position (it is the last parameter of each call): parsing the keyword
+    costs more than the call itself does here, five times per body and physics step.
+    """
+    apply_force, frame = p.applyExternalForce, p.LINK_FRAME
+    for force, point in zip(forces, points, strict=True):
+        apply_force(body, -1, force, point, frame, cid)
+    p.applyExternalTorque(body, -1, torque, frame, cid)
+
+
+def read_body(cid: int, body: int) -> RawState:
+    """The body's state as Bullet's tuples: body_state without building the record (orientation not normalised)."""
+    pos, orn = p.getBasePositionAndOrientation(body, cid)  # client by position, as in apply_load_lists
+    lin, ang = p.getBaseVelocity(body, cid)  # both world frame (pitfall 3)
+    return pos, orn, lin, ang
 
 
 def body_state(cid: int, body: int) -> RigidBodyState:
@@ -121,6 +141,19 @@ class PyBulletBackend:
 
     def state(self) -> RigidBodyState:
         return body_state(self._client, self._body)
+
+    def step_lists(
+        self, forces: Sequence[Sequence[float]], points: Sequence[Sequence[float]], torque: Sequence[float]
+    ) -> RawState:
+        """step() for loads as plain lists, returning the new state as Bullet's tuples (read_body).
+
+        The same Bullet calls as step() then state(), without the array round trips; Simulator
+        uses it when it finds it on its backend.
+        """
+        cid, body = self._client, self._body
+        apply_load_lists(cid, body, forces, points, torque)
+        p.stepSimulation(cid)
+        return read_body(cid, body)
 
     def close(self) -> None:
         if self._client >= 0:
