@@ -26,7 +26,7 @@ import numpy as np
 
 from .sensor_config import ImuNoiseParams
 from .sensors import IdealNoise, NoiseModel
-from .state import ImuSample
+from .state import ImuSample, imu_sample_of
 
 
 def gauss_markov(drive_density: float, tau: float, dt: float) -> tuple[float, float]:
@@ -59,11 +59,15 @@ class ImuNoise:
         on = rng.standard_normal((2, 3))
         self._gyro_on = params.gyro_turn_on_bias_sigma * on[0]
         self._accel_on = params.accel_turn_on_bias_sigma * on[1]
-        self._gyro_bias = np.zeros(3)
-        self._accel_bias = np.zeros(3)
+        # The per-sample arithmetic is on plain floats: numpy's per-call cost on 3-vectors is most
+        # of a sample's cost, and the float operations are the same IEEE ones, element by element.
+        self._gyro_on_list: list[float] = self._gyro_on.tolist()
+        self._accel_on_list: list[float] = self._accel_on.tolist()
+        self._gyro_bias = [0.0, 0.0, 0.0]
+        self._accel_bias = [0.0, 0.0, 0.0]
         self._dt = math.nan
         self._coeff = np.zeros((4, 1))
-        self._phi = np.ones(2)
+        self._phi = (1.0, 1.0)
 
     @property
     def gyro_turn_on_bias(self) -> np.ndarray:
@@ -78,12 +82,12 @@ class ImuNoise:
     @property
     def gyro_bias(self) -> np.ndarray:
         """rad/s: turn-on bias plus the current Gauss-Markov bias."""
-        return self._gyro_on + self._gyro_bias
+        return self._gyro_on + np.array(self._gyro_bias)
 
     @property
     def accel_bias(self) -> np.ndarray:
         """m/s^2: turn-on bias plus the current Gauss-Markov bias."""
-        return self._accel_on + self._accel_bias
+        return self._accel_on + np.array(self._accel_bias)
 
     def _coefficients(self, dt: float) -> None:
         # The period is almost always the same; exp and sqrt once per change, not per sample.
@@ -92,24 +96,40 @@ class ImuNoise:
         phi_a, sb_a = gauss_markov(p.accel_random_walk, p.accel_bias_correlation_time, dt)
         root = math.sqrt(dt)
         self._coeff = np.array([[sb_g], [p.gyro_noise_density / root], [sb_a], [p.accel_noise_density / root]])
-        self._phi = np.array([phi_g, phi_a])
+        self._phi = (phi_g, phi_a)
         self._dt = dt
 
     def apply(self, sample: ImuSample, dt: float) -> ImuSample:
+        return self.apply_lists(sample.linear_acceleration.tolist(), sample.angular_velocity.tolist(), dt)
+
+    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
+        """apply() for the ideal reading as floats (sensors.ListNoiseModel)."""
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
+        f, w = linear_acceleration, angular_velocity
+        ao, go = self._accel_on_list, self._gyro_on_list
         if dt > 0.0:
             if dt != self._dt:
                 self._coefficients(dt)
-            z = self._coeff * self._rng.standard_normal((4, 3))
-            self._gyro_bias = self._phi[0] * self._gyro_bias + z[0]
-            self._accel_bias = self._phi[1] * self._accel_bias + z[2]
-            gyro = sample.angular_velocity + self._gyro_on + self._gyro_bias + z[1]
-            accel = sample.linear_acceleration + self._accel_on + self._accel_bias + z[3]
+            # Rows gyro bias step, gyro white, accel bias step, accel white, flattened.
+            z = (self._coeff * self._rng.standard_normal((4, 3))).reshape(12).tolist()
+            phi_g, phi_a = self._phi
+            g0, g1, g2 = self._gyro_bias
+            a0, a1, a2 = self._accel_bias
+            self._gyro_bias = gb = [phi_g * g0 + z[0], phi_g * g1 + z[1], phi_g * g2 + z[2]]
+            self._accel_bias = ab = [phi_a * a0 + z[6], phi_a * a1 + z[7], phi_a * a2 + z[8]]
+            values = [
+                f[0] + ao[0] + ab[0] + z[9],
+                f[1] + ao[1] + ab[1] + z[10],
+                f[2] + ao[2] + ab[2] + z[11],
+                w[0] + go[0] + gb[0] + z[3],
+                w[1] + go[1] + gb[1] + z[4],
+                w[2] + go[2] + gb[2] + z[5],
+            ]
         else:
-            gyro = sample.angular_velocity + self._gyro_on + self._gyro_bias
-            accel = sample.linear_acceleration + self._accel_on + self._accel_bias
-        return ImuSample(accel, gyro)
+            gb, ab = self._gyro_bias, self._accel_bias
+            values = [f[i] + ao[i] + ab[i] for i in range(3)] + [w[i] + go[i] + gb[i] for i in range(3)]
+        return imu_sample_of(values[:3], values[3:])
 
 
 def make_imu_noise(params: ImuNoiseParams, rng: np.random.Generator) -> NoiseModel:

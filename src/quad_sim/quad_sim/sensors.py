@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol
 
 import numpy as np
 
 from .errors import SimConfigError
-from .state import ImuSample, Odometry, RigidBodyState
+from .state import ImuSample, Odometry, RigidBodyState, imu_sample_of, rotation_entries
 
 
 class NoiseModel(Protocol):
@@ -18,11 +17,22 @@ class NoiseModel(Protocol):
         ...
 
 
+class ListNoiseModel(NoiseModel, Protocol):
+    """A NoiseModel that also takes the ideal reading as floats; Imu uses apply_lists when present."""
+
+    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
+        """apply(ImuSample(linear_acceleration, angular_velocity), dt), the same numbers and draws."""
+        ...
+
+
 class IdealNoise:
     """No noise: returns the sample unchanged."""
 
     def apply(self, sample: ImuSample, dt: float) -> ImuSample:
         return sample
+
+    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
+        return imu_sample_of(linear_acceleration, angular_velocity)
 
 
 class WhiteNoise:
@@ -67,10 +77,19 @@ class Imu:
     def __init__(self, gravity: float, noise: NoiseModel | None = None) -> None:
         self._gravity = float(gravity)
         self._noise: NoiseModel = IdealNoise() if noise is None else noise
+        # A noise model may take the ideal reading as floats (ListNoiseModel), saving a record per sample.
+        self._apply_lists: Callable[[list[float], list[float], float], ImuSample] | None = getattr(
+            self._noise, "apply_lists", None
+        )
 
     def measure(self, before: RigidBodyState, after: RigidBodyState, dt: float) -> ImuSample:
         """One sample from one step of dt."""
         return self._noise.apply(ideal_imu(before, after, dt, self._gravity), dt)
+
+    @property
+    def gravity(self) -> float:
+        """m/s^2, as given."""
+        return self._gravity
 
     def measure_steps(self, states: Sequence[RigidBodyState], dt: float) -> ImuSample:
         """One sample averaging the ideal readings over consecutive steps of dt, then noise once.
@@ -80,15 +99,67 @@ class Imu:
         """
         if len(states) < 2:
             raise ValueError("measure_steps needs at least two states")
-        samples = [ideal_imu(a, b, dt, self._gravity) for a, b in itertools.pairwise(states)]
-        accel = np.mean([s.linear_acceleration for s in samples], axis=0)
-        gyro = np.mean([s.angular_velocity for s in samples], axis=0)
-        return self._noise.apply(ImuSample(accel, gyro), dt * (len(states) - 1))
+        g = self._gravity
+        rotations: list[float] = []
+        accel_world: list[float] = []
+        rates: list[float] = []
+        v0 = states[0].linear_velocity.tolist()
+        for state in states[1:]:
+            rotations += rotation_entries(*state.orientation.tolist())
+            v1 = state.linear_velocity.tolist()
+            accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + g]
+            rates += state.angular_velocity.tolist()
+            v0 = v1
+        sample, _ = self.measure_rotated(rotations, accel_world, rates, dt)
+        return sample
+
+    def measure_rotated(
+        self,
+        rotations: list[float],
+        accel_world: list[float],
+        rates: list[float],
+        dt: float,
+        extra: Sequence[float] = (),
+    ) -> tuple[ImuSample, list[float]]:
+        """measure_steps from each step's ingredients: (sample, body-frame vectors of the last step).
+
+        Flat lists, one step after the other: rotations, k body -> world matrices at the end of each
+        step (rotation_entries); accel_world, k vectors (v1 - v0) / dt - g_vec; rates, k world-frame
+        angular velocities at the end of each step. The second result is the last step's body rate
+        followed, for a world vector `extra`, by R^T extra with the last R: odometry's twist, for
+        no extra call.
+
+        The same arithmetic as ideal_imu step by step and np.mean: every R^T v is one item of a
+        single batched matmul, which numpy hands to BLAS one (3, 3) product at a time with the
+        transposed layout of rotation_matrix(q).T @ v, so each is that product to the bit; the
+        means add the steps in order from 0.0, as numpy's reduction does, and divide by k.
+        """
+        k = len(rotations) // 9
+        matrices = rotations + rotations + rotations[-9:] if extra else rotations + rotations
+        vectors = accel_world + rates + list(extra)
+        n = len(vectors) // 3
+        rt = np.array(matrices).reshape(n, 3, 3).transpose(0, 2, 1)
+        body = np.matmul(rt, np.array(vectors).reshape(n, 3, 1)).reshape(3 * n).tolist()
+        accel = _mean_of(body, 0, k)
+        gyro = _mean_of(body, 3 * k, k)
+        if self._apply_lists is None:
+            return self._noise.apply(imu_sample_of(accel, gyro), dt * k), body[6 * k - 3 :]
+        return self._apply_lists(accel, gyro, dt * k), body[6 * k - 3 :]
 
     def measure_static(self, state: RigidBodyState) -> ImuSample:
         """A sample assuming zero linear acceleration (used before the first step)."""
         rt = state.rotation.T
         return self._noise.apply(ImuSample(rt @ np.array([0.0, 0.0, self._gravity]), rt @ state.angular_velocity), 0.0)
+
+
+def _mean_of(values: list[float], start: int, k: int) -> list[float]:
+    """Mean of the k 3-vectors stored one after the other from values[start]."""
+    x = y = z = 0.0
+    for i in range(start, start + 3 * k, 3):
+        x += values[i]
+        y += values[i + 1]
+        z += values[i + 2]
+    return [x / k, y / k, z / k]
 
 
 def odometry(state: RigidBodyState) -> Odometry:
