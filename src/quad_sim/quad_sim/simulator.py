@@ -15,11 +15,21 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .aero import Effect
-from .backend import PhysicsBackend
+from .backend import PhysicsBackend, RawState
 from .errors import SimConfigError, SimError
-from .motors import MotorModel, rotor_loads
+from .motors import MotorModel, RotorLoads, rotor_loads
 from .sensors import Imu, NoiseModel, odometry
-from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
+from .state import (
+    IDENTITY_QUATERNION,
+    RigidBodyState,
+    SensorFrame,
+    bad_quaternion,
+    readonly_split,
+    rotation_entries,
+    unchecked_frame,
+    unchecked_odometry,
+    unchecked_state,
+)
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
@@ -62,6 +72,54 @@ def initial_speed(params: VehicleParams, speed: float | None) -> float:
         limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
         raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {value}")
     return value
+
+
+def frame_after_steps(
+    imu: Imu,
+    stamp_ns: int,
+    dt: float,
+    velocity0: Sequence[float],
+    steps: Sequence[RawState],
+    speeds: Sequence[float],
+) -> tuple[RigidBodyState, SensorFrame] | None:
+    """The state at the end of a sensor period and its frame, from each physics step's engine reading.
+
+    velocity0: world velocity at the start of the period; steps: the k states after each step as
+    the engine gives them (quaternions not yet normalised); speeds: rotor speeds at the end.
+    None if the last state is not finite (the caller says which vehicle diverged); the ValueError
+    of RigidBodyState for a zero or non-finite quaternion.
+
+    The numbers are those of a RigidBodyState per step, Imu.measure_steps, odometry() and
+    SensorFrame, bit for bit: the quaternion is divided by sqrt(q.dot(q)), as np.linalg.norm
+    computes it, and the rest is the same IEEE arithmetic in plain floats where numpy would
+    spend more time on the call than on the four or nine numbers.
+    """
+    g = imu.gravity
+    rotations: list[float] = []
+    accel_world: list[float] = []
+    rates: list[float] = []
+    v0 = velocity0
+    for _, orientation, v1, rate in steps:
+        q = np.array(orientation)
+        norm = math.sqrt(q.dot(q))
+        if not 1e-9 <= norm < math.inf:
+            raise bad_quaternion(orientation)
+        unit = [c / norm for c in orientation]
+        rotations += rotation_entries(*unit)
+        accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + g]
+        rates += rate
+        v0 = v1
+    position, _, velocity, rate = steps[-1]
+    if not all(map(math.isfinite, (*position, *velocity))):
+        return None
+    sample, body = imu.measure_rotated(rotations, accel_world, rates, dt, velocity)
+    pos, orn, lin, ang, body_lin, body_ang, motor_speeds = readonly_split(
+        [*position, *unit, *velocity, *rate, *body[3:], *body[:3], *speeds], (3, 4, 3, 3, 3, 3, len(speeds))
+    )
+    state = unchecked_state(pos, orn, lin, ang)
+    odom = unchecked_odometry(pos, orn, body_lin, body_ang)
+    return state, unchecked_frame(stamp_ns, sample, odom, motor_speeds)
+    return state, unchecked_frame(stamp_ns, sample, odom, speeds)
 
 
 class Simulator:
@@ -120,6 +178,11 @@ class Simulator:
         # Likewise the loads function: the rotors alone, or the rotors plus the effects.
         self._effects = tuple(effects)
         self._loads: LoadsFn = self._rotor_loads if not self._effects else self._loads_with_effects
+        # A backend that takes the loads as lists and returns Bullet's tuples (ListStepBackend)
+        # saves most of a physics step's Python cost; the effects need a RigidBodyState per step.
+        self._step_lists = getattr(backend, "step_lists", None) if not self._effects else None
+        self._list_loads = RotorLoads(params)
+        self._points = self._list_loads.points
         self.reset()
 
     @property
@@ -183,11 +246,29 @@ class Simulator:
 
     def step(self, command: np.ndarray | Sequence[float]) -> SensorFrame:
         """Hold `command` ((n,) rotor speeds, rad/s) for one sensor period; return the new frame."""
-        cmd = np.asarray(command, dtype=float)
+        cmd = self._motors.check_command(command)  # once for the whole period; raises before any physics
+        if self._step_lists is None:
+            return self._step_states(cmd)
+        advance, loads, points, step_lists = self._motors.advance, self._list_loads, self._points, self._step_lists
+        steps: list[RawState] = []
+        for _ in range(self._substeps):
+            speeds = advance(cmd)
+            forces, torque = loads(speeds)
+            steps.append(step_lists(forces, points, torque))
+        stamp = self._time_ns + self._substeps * self._physics_period_ns
+        done = frame_after_steps(self._imu, stamp, self._dt, self._state.linear_velocity.tolist(), steps, speeds)
+        if done is None:
+            raise SimError(f"physics diverged at t = {self._time_ns} ns: state is not finite")
+        self._state, self._frame = done
+        self._time_ns = stamp
+        return self._frame
+
+    def _step_states(self, cmd: list[float]) -> SensorFrame:
+        """step() through the PhysicsBackend protocol alone, with a RigidBodyState per physics step."""
         backend, motors, loads = self._backend, self._motors, self._loads
         states = [self._state]
         for i in range(self._substeps):
-            speeds = motors.step(cmd)  # validates shape and finiteness; raises before any physics
+            speeds = np.array(motors.advance(cmd))
             time_s = (self._time_ns + i * self._physics_period_ns) / NS_PER_S
             forces, points, torque = loads(states[-1], speeds, time_s)
             backend.step(forces, points, torque)
