@@ -67,8 +67,12 @@ class MotorModel:
         values: list[float] = cmd.tolist()
         if not all(map(math.isfinite, values)):
             raise SimError(f"motor command: rotor speeds must be finite, got {values}")
+        return self.clamp(values)
+
+    def clamp(self, command: list[float]) -> list[float]:
+        """n finite speeds (rad/s) clamped to [min_speed, max_speed], as np.clip does it."""
         lo, hi = self._min, self._max
-        return [min(max(c, lo), hi) for c in values]
+        return [min(max(c, lo), hi) for c in command]
 
     def advance(self, command: list[float]) -> list[float]:
         """step() for a command that check_command returned: no checks; the new speeds as floats.

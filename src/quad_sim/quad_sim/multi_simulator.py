@@ -16,11 +16,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .backend import RawState
 from .errors import SimConfigError, SimError
-from .motors import MotorModel, rotor_loads
-from .multi_world import BodyLoads, MultiBodyWorld
+from .motors import MotorModel, RotorLoads
+from .multi_world import ListLoads, MultiBodyWorld
 from .sensors import Imu, NoiseModel, odometry
-from .simulator import NS_PER_S, initial_speed, step_timing  # the same rules and messages as Simulator
+from .simulator import NS_PER_S, PeriodReadings, initial_speed, step_timing  # the same rules as Simulator
 from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
 
 if TYPE_CHECKING:
@@ -98,6 +99,8 @@ class MultiSimulator:
         self._motors = [MotorModel(params, dt=self._dt, initial_speed=speed) for _ in range(n)]
         self._imus = [Imu(params.gravity, noise) for noise in noises]
         self._rotors = len(params.rotors)
+        self._list_loads = RotorLoads(params)
+        self._points = self._list_loads.points
         self.reset()
 
     @property
@@ -147,41 +150,51 @@ class MultiSimulator:
         ]
         return list(self._frames)
 
-    def _commands(self, commands: Sequence[np.ndarray | Sequence[float]]) -> list[np.ndarray]:
-        # All commands are checked before any motor moves: MotorModel.step would catch a bad one
-        # too, but only after the vehicles before it had advanced, leaving the world half stepped.
+    def _commands(self, commands: Sequence[np.ndarray | Sequence[float]]) -> list[list[float]]:
+        # All commands are checked before any motor moves: checking vehicle by vehicle would leave
+        # the vehicles before a bad one advanced, the world half stepped. Clamped, as floats.
         if len(commands) != self._n:
             raise SimError(f"commands: expected one per vehicle ({self._n}), got {len(commands)}")
         cmds = [np.asarray(c, dtype=float) for c in commands]
+        values = []
         for i, cmd in enumerate(cmds):
             if cmd.shape != (self._rotors,):
                 raise SimError(
                     f"motor command of vehicle {i}: expected {self._rotors} rotor speeds (rad/s), got shape {cmd.shape}"
                 )
-            if not np.all(np.isfinite(cmd)):
-                raise SimError(f"motor command of vehicle {i}: rotor speeds must be finite, got {cmd.tolist()}")
-        return cmds
+            speeds = cmd.tolist()
+            if not all(map(math.isfinite, speeds)):
+                raise SimError(f"motor command of vehicle {i}: rotor speeds must be finite, got {speeds}")
+            values.append(speeds)
+        return [m.clamp(v) for m, v in zip(self._motors, values, strict=True)]
 
     def step(self, commands: Sequence[np.ndarray | Sequence[float]]) -> list[SensorFrame]:
         """Hold each vehicle's command ((rotors,) rad/s) for one sensor period; return the new frames."""
         cmds = self._commands(commands)
-        world, motors, params = self._world, self._motors, self._params
-        histories = [[s] for s in self._states]
+        world, loads, points = self._world, self._list_loads, self._points
+        advances = [m.advance for m in self._motors]
+        histories: list[list[RawState]] = [[] for _ in range(self._n)]
+        speeds: list[list[float]] = []
         for _ in range(self._substeps):
-            loads: list[BodyLoads] = [rotor_loads(params, m.step(c)) for m, c in zip(motors, cmds, strict=True)]
-            world.step(loads)
-            for history, s in zip(histories, world.states(), strict=True):
-                history.append(s)
-        states = [h[-1] for h in histories]
-        for i, s in enumerate(states):
-            if not (np.all(np.isfinite(s.position)) and np.all(np.isfinite(s.linear_velocity))):
-                raise SimError(f"physics diverged at t = {self._time_ns} ns: vehicle {i}'s state is not finite")
-        self._states = states
-        self._time_ns += self._substeps * self._physics_period_ns
-        self._frames = [
-            SensorFrame(self._time_ns, imu.measure_steps(h, self._dt), odometry(h[-1]), m.speeds)
-            for imu, h, m in zip(self._imus, histories, motors, strict=True)
+            speeds = [advance(c) for advance, c in zip(advances, cmds, strict=True)]
+            step_loads: list[ListLoads] = []
+            for w in speeds:
+                forces, torque = loads(w)
+                step_loads.append((forces, points, torque))
+            for history, raw in zip(histories, world.step_lists(step_loads), strict=True):
+                history.append(raw)
+        # Every vehicle is checked before any draws IMU noise, as with one state per sub-step.
+        periods = [
+            PeriodReadings(s.linear_velocity.tolist(), h, self._dt, imu.gravity)
+            for s, h, imu in zip(self._states, histories, self._imus, strict=True)
         ]
+        for i, period in enumerate(periods):
+            if not period.finite:
+                raise SimError(f"physics diverged at t = {self._time_ns} ns: vehicle {i}'s state is not finite")
+        self._time_ns += self._substeps * self._physics_period_ns
+        done = [period.frame(imu, self._time_ns, w) for period, imu, w in zip(periods, self._imus, speeds, strict=True)]
+        self._states = [state for state, _ in done]
+        self._frames = [frame for _, frame in done]
         return list(self._frames)
 
     def close(self) -> None:

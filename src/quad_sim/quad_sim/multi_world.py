@@ -18,8 +18,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 
+from .backend import RawState
 from .errors import SimConfigError, SimError
-from .pybullet_backend import apply_loads, body_state, load_vehicles, open_world, reset_body
+from .pybullet_backend import (
+    apply_load_lists,
+    apply_loads,
+    body_state,
+    load_vehicles,
+    open_world,
+    read_body,
+    reset_body,
+)
 from .state import RigidBodyState
 
 if TYPE_CHECKING:
@@ -27,6 +36,8 @@ if TYPE_CHECKING:
 
 # Body-frame loads of one vehicle for one step: forces (k, 3) N at points (k, 3) m, torque (3,) N m.
 BodyLoads = tuple[np.ndarray, np.ndarray, np.ndarray]
+# The same as plain lists.
+ListLoads = tuple[Sequence[Sequence[float]], Sequence[Sequence[float]], Sequence[float]]
 
 
 def _check_positions(params: VehicleParams, n: int, positions: Sequence[Sequence[float]]) -> np.ndarray:
@@ -119,6 +130,18 @@ class MultiBodyWorld:
         for body, (forces_body, points_body, torque_body) in zip(self._bodies, loads, strict=True):
             apply_loads(self._client, body, forces_body, points_body, torque_body)
         p.stepSimulation(physicsClientId=self._client)
+
+    def step_lists(self, loads: Sequence[ListLoads]) -> list[RawState]:
+        """step() for loads as plain lists, returning every body's state as Bullet's tuples (read_body).
+
+        The same Bullet calls as step() then states(). No checks: for callers that build the
+        loads themselves (MultiSimulator, from RotorLoads), one per vehicle.
+        """
+        cid = self._client
+        for body, (forces, points, torque) in zip(self._bodies, loads, strict=True):
+            apply_load_lists(cid, body, forces, points, torque)
+        p.stepSimulation(cid)
+        return [read_body(cid, body) for body in self._bodies]
 
     def states(self) -> list[RigidBodyState]:
         """Every body's state at the end of the last step (angular velocity in the world frame)."""

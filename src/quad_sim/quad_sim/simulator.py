@@ -74,52 +74,55 @@ def initial_speed(params: VehicleParams, speed: float | None) -> float:
     return value
 
 
-def frame_after_steps(
-    imu: Imu,
-    stamp_ns: int,
-    dt: float,
-    velocity0: Sequence[float],
-    steps: Sequence[RawState],
-    speeds: Sequence[float],
-) -> tuple[RigidBodyState, SensorFrame] | None:
-    """The state at the end of a sensor period and its frame, from each physics step's engine reading.
+class PeriodReadings:
+    """One vehicle's engine readings over a sensor period, turned into its state and frame.
 
-    velocity0: world velocity at the start of the period; steps: the k states after each step as
-    the engine gives them (quaternions not yet normalised); speeds: rotor speeds at the end.
-    None if the last state is not finite (the caller says which vehicle diverged); the ValueError
-    of RigidBodyState for a zero or non-finite quaternion.
+    velocity0: world velocity at the start of the period; steps: the k states after each
+    physics step as the engine gives them (RawState, quaternions not yet normalised). The
+    constructor raises the ValueError of RigidBodyState for a zero or non-finite quaternion;
+    `finite` says whether the last position and velocity are finite, so that a caller can
+    check every vehicle before any of them draws IMU noise.
 
     The numbers are those of a RigidBodyState per step, Imu.measure_steps, odometry() and
-    SensorFrame, bit for bit: the quaternion is divided by sqrt(q.dot(q)), as np.linalg.norm
-    computes it, and the rest is the same IEEE arithmetic in plain floats where numpy would
-    spend more time on the call than on the four or nine numbers.
+    SensorFrame, bit for bit: each quaternion is divided by sqrt(q.dot(q)), which is how
+    np.linalg.norm computes it (a BLAS dot, so numpy, not a float sum), and the rest is the same
+    IEEE arithmetic in plain floats where numpy would spend more time on the call than on the
+    few numbers, or one batched matmul (Imu.measure_rotated).
     """
-    g = imu.gravity
-    rotations: list[float] = []
-    accel_world: list[float] = []
-    rates: list[float] = []
-    v0 = velocity0
-    for _, orientation, v1, rate in steps:
-        q = np.array(orientation)
-        norm = math.sqrt(q.dot(q))
-        if not 1e-9 <= norm < math.inf:
-            raise bad_quaternion(orientation)
-        unit = [c / norm for c in orientation]
-        rotations += rotation_entries(*unit)
-        accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + g]
-        rates += rate
-        v0 = v1
-    position, _, velocity, rate = steps[-1]
-    if not all(map(math.isfinite, (*position, *velocity))):
-        return None
-    sample, body = imu.measure_rotated(rotations, accel_world, rates, dt, velocity)
-    pos, orn, lin, ang, body_lin, body_ang, motor_speeds = readonly_split(
-        [*position, *unit, *velocity, *rate, *body[3:], *body[:3], *speeds], (3, 4, 3, 3, 3, 3, len(speeds))
-    )
-    state = unchecked_state(pos, orn, lin, ang)
-    odom = unchecked_odometry(pos, orn, body_lin, body_ang)
-    return state, unchecked_frame(stamp_ns, sample, odom, motor_speeds)
-    return state, unchecked_frame(stamp_ns, sample, odom, speeds)
+
+    __slots__ = ("_accel_world", "_dt", "_last", "_rates", "_rotations", "_unit", "finite")
+
+    def __init__(self, velocity0: Sequence[float], steps: Sequence[RawState], dt: float, gravity: float) -> None:
+        rotations: list[float] = []
+        accel_world: list[float] = []
+        rates: list[float] = []
+        v0 = velocity0
+        for _, orientation, v1, rate in steps:
+            q = np.array(orientation)
+            norm = math.sqrt(q.dot(q))
+            if not 1e-9 <= norm < math.inf:
+                raise bad_quaternion(orientation)
+            unit = [c / norm for c in orientation]
+            rotations += rotation_entries(*unit)
+            accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + gravity]
+            rates += rate
+            v0 = v1
+        self._rotations, self._accel_world, self._rates, self._unit = rotations, accel_world, rates, unit
+        self._dt = dt
+        self._last = steps[-1]
+        position, _, velocity, _ = self._last
+        self.finite = all(map(math.isfinite, (*position, *velocity)))
+
+    def frame(self, imu: Imu, stamp_ns: int, speeds: Sequence[float]) -> tuple[RigidBodyState, SensorFrame]:
+        """(the state at the end of the period, its frame); speeds: rotor speeds at the end. Draws the noise."""
+        position, _, velocity, rate = self._last
+        sample, body = imu.measure_rotated(self._rotations, self._accel_world, self._rates, self._dt, velocity)
+        pos, orn, lin, ang, body_lin, body_ang, motor_speeds = readonly_split(
+            [*position, *self._unit, *velocity, *rate, *body[3:], *body[:3], *speeds], (3, 4, 3, 3, 3, 3, len(speeds))
+        )
+        state = unchecked_state(pos, orn, lin, ang)
+        odom = unchecked_odometry(pos, orn, body_lin, body_ang)
+        return state, unchecked_frame(stamp_ns, sample, odom, motor_speeds)
 
 
 class Simulator:
@@ -255,12 +258,11 @@ class Simulator:
             speeds = advance(cmd)
             forces, torque = loads(speeds)
             steps.append(step_lists(forces, points, torque))
-        stamp = self._time_ns + self._substeps * self._physics_period_ns
-        done = frame_after_steps(self._imu, stamp, self._dt, self._state.linear_velocity.tolist(), steps, speeds)
-        if done is None:
+        period = PeriodReadings(self._state.linear_velocity.tolist(), steps, self._dt, self._imu.gravity)
+        if not period.finite:
             raise SimError(f"physics diverged at t = {self._time_ns} ns: state is not finite")
-        self._state, self._frame = done
-        self._time_ns = stamp
+        self._time_ns += self._substeps * self._physics_period_ns
+        self._state, self._frame = period.frame(self._imu, self._time_ns, speeds)
         return self._frame
 
     def _step_states(self, cmd: list[float]) -> SensorFrame:
