@@ -100,10 +100,11 @@ class ImuNoise:
         self._dt = dt
 
     def apply(self, sample: ImuSample, dt: float) -> ImuSample:
-        return self.apply_lists(sample.linear_acceleration.tolist(), sample.angular_velocity.tolist(), dt)
+        values = self.noisy_values(sample.linear_acceleration.tolist(), sample.angular_velocity.tolist(), dt)
+        return imu_sample_of(values[:3], values[3:])
 
-    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
-        """apply() for the ideal reading as floats (sensors.ListNoiseModel)."""
+    def noisy_values(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> list[float]:
+        """apply() on floats (sensors.FloatNoiseModel)."""
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
         f, w = linear_acceleration, angular_velocity
@@ -118,7 +119,7 @@ class ImuNoise:
             a0, a1, a2 = self._accel_bias
             self._gyro_bias = gb = [phi_g * g0 + z[0], phi_g * g1 + z[1], phi_g * g2 + z[2]]
             self._accel_bias = ab = [phi_a * a0 + z[6], phi_a * a1 + z[7], phi_a * a2 + z[8]]
-            values = [
+            return [
                 f[0] + ao[0] + ab[0] + z[9],
                 f[1] + ao[1] + ab[1] + z[10],
                 f[2] + ao[2] + ab[2] + z[11],
@@ -126,10 +127,8 @@ class ImuNoise:
                 w[1] + go[1] + gb[1] + z[4],
                 w[2] + go[2] + gb[2] + z[5],
             ]
-        else:
-            gb, ab = self._gyro_bias, self._accel_bias
-            values = [f[i] + ao[i] + ab[i] for i in range(3)] + [w[i] + go[i] + gb[i] for i in range(3)]
-        return imu_sample_of(values[:3], values[3:])
+        gb, ab = self._gyro_bias, self._accel_bias
+        return [f[i] + ao[i] + ab[i] for i in range(3)] + [w[i] + go[i] + gb[i] for i in range(3)]
 
 
 def make_imu_noise(params: ImuNoiseParams, rng: np.random.Generator) -> NoiseModel:

@@ -70,9 +70,13 @@ class MotorModel:
         return self.clamp(values)
 
     def clamp(self, command: list[float]) -> list[float]:
-        """n finite speeds (rad/s) clamped to [min_speed, max_speed], as np.clip does it."""
+        """n finite speeds (rad/s) clamped to [min_speed, max_speed].
+
+        The comparisons are np.clip's own (max first, then min, the limit on a tie), so even a
+        signed zero comes out the same.
+        """
         lo, hi = self._min, self._max
-        return [min(max(c, lo), hi) for c in command]
+        return [m if (m := c if c > lo else lo) < hi else hi for c in command]
 
     def advance(self, command: list[float]) -> list[float]:
         """step() for a command that check_command returned: no checks; the new speeds as floats.
@@ -133,12 +137,13 @@ class RotorLoads:
     def __call__(self, speeds: list[float]) -> tuple[list[list[float]], list[float]]:
         """(forces (n,) [0, 0, thrust] N, torque [0, 0, reaction] N m), body frame, at self.points."""
         cT, cQ = self._cT, self._cQ
-        w2 = [w * w for w in speeds]
-        forces = [[0.0, 0.0, cT * x] for x in w2]
-        if self._plain_sum:
-            tz = 0.0
-            for s, x in zip(self._sign_list, w2, strict=True):
-                tz += s * (cQ * x)
-        else:
-            tz = float(np.dot(self._signs, cQ * np.array(w2)))
+        if not self._plain_sum:
+            w2 = [w * w for w in speeds]
+            return [[0.0, 0.0, cT * x] for x in w2], [0.0, 0.0, float(np.dot(self._signs, cQ * np.array(w2)))]
+        forces = []
+        tz = 0.0
+        for s, w in zip(self._sign_list, speeds, strict=True):
+            x = w * w
+            forces.append([0.0, 0.0, cT * x])
+            tz += s * (cQ * x)
         return forces, [0.0, 0.0, tz]

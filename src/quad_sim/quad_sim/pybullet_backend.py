@@ -150,10 +150,15 @@ class PyBulletBackend:
         The same Bullet calls as step() then state(), without the array round trips; Simulator
         uses it when it finds it on its backend.
         """
-        cid, body = self._client, self._body
-        apply_load_lists(cid, body, forces, points, torque)
+        # apply_load_lists, stepSimulation and read_body, inlined: this runs once per physics step.
+        cid, body, frame, apply_force = self._client, self._body, p.LINK_FRAME, p.applyExternalForce
+        for force, point in zip(forces, points, strict=True):
+            apply_force(body, -1, force, point, frame, cid)
+        p.applyExternalTorque(body, -1, torque, frame, cid)
         p.stepSimulation(cid)
-        return read_body(cid, body)
+        pos, orn = p.getBasePositionAndOrientation(body, cid)
+        lin, ang = p.getBaseVelocity(body, cid)
+        return pos, orn, lin, ang
 
     def close(self) -> None:
         if self._client >= 0:

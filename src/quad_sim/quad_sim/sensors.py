@@ -17,11 +17,15 @@ class NoiseModel(Protocol):
         ...
 
 
-class ListNoiseModel(NoiseModel, Protocol):
-    """A NoiseModel that also takes the ideal reading as floats; Imu uses apply_lists when present."""
+class FloatNoiseModel(NoiseModel, Protocol):
+    """A NoiseModel that also works on plain floats; Imu uses noisy_values when present.
 
-    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
-        """apply(ImuSample(linear_acceleration, angular_velocity), dt), the same numbers and draws."""
+    It saves building an ImuSample per sample only to take it apart again.
+    """
+
+    def noisy_values(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> list[float]:
+        """apply(ImuSample(linear_acceleration, angular_velocity), dt) as six floats, accel then gyro:
+        the same numbers and the same draws."""
         ...
 
 
@@ -31,8 +35,8 @@ class IdealNoise:
     def apply(self, sample: ImuSample, dt: float) -> ImuSample:
         return sample
 
-    def apply_lists(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> ImuSample:
-        return imu_sample_of(linear_acceleration, angular_velocity)
+    def noisy_values(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> list[float]:
+        return [*linear_acceleration, *angular_velocity]
 
 
 class WhiteNoise:
@@ -77,10 +81,13 @@ class Imu:
     def __init__(self, gravity: float, noise: NoiseModel | None = None) -> None:
         self._gravity = float(gravity)
         self._noise: NoiseModel = IdealNoise() if noise is None else noise
-        # A noise model may take the ideal reading as floats (ListNoiseModel), saving a record per sample.
-        self._apply_lists: Callable[[list[float], list[float], float], ImuSample] | None = getattr(
-            self._noise, "apply_lists", None
+        self._noisy_values: Callable[[list[float], list[float], float], list[float]] = getattr(
+            self._noise, "noisy_values", self._noisy_values_of_apply
         )
+
+    def _noisy_values_of_apply(self, accel: list[float], gyro: list[float], dt: float) -> list[float]:
+        sample = self._noise.apply(imu_sample_of(accel, gyro), dt)
+        return [*sample.linear_acceleration.tolist(), *sample.angular_velocity.tolist()]
 
     def measure(self, before: RigidBodyState, after: RigidBodyState, dt: float) -> ImuSample:
         """One sample from one step of dt."""
@@ -110,8 +117,8 @@ class Imu:
             accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + g]
             rates += state.angular_velocity.tolist()
             v0 = v1
-        sample, _ = self.measure_rotated(rotations, accel_world, rates, dt)
-        return sample
+        values, _ = self.measure_rotated(rotations, accel_world, rates, dt)
+        return imu_sample_of(values[:3], values[3:])
 
     def measure_rotated(
         self,
@@ -120,8 +127,9 @@ class Imu:
         rates: list[float],
         dt: float,
         extra: Sequence[float] = (),
-    ) -> tuple[ImuSample, list[float]]:
-        """measure_steps from each step's ingredients: (sample, body-frame vectors of the last step).
+    ) -> tuple[list[float], list[float]]:
+        """measure_steps from each step's ingredients, as floats: (the sample, accel then gyro;
+        body-frame vectors of the last step).
 
         Flat lists, one step after the other: rotations, k body -> world matrices at the end of each
         step (rotation_entries); accel_world, k vectors (v1 - v0) / dt - g_vec; rates, k world-frame
@@ -142,9 +150,7 @@ class Imu:
         body = np.matmul(rt, np.array(vectors).reshape(n, 3, 1)).reshape(3 * n).tolist()
         accel = _mean_of(body, 0, k)
         gyro = _mean_of(body, 3 * k, k)
-        if self._apply_lists is None:
-            return self._noise.apply(imu_sample_of(accel, gyro), dt * k), body[6 * k - 3 :]
-        return self._apply_lists(accel, gyro, dt * k), body[6 * k - 3 :]
+        return self._noisy_values(accel, gyro, dt * k), body[6 * k - 3 :]
 
     def measure_static(self, state: RigidBodyState) -> ImuSample:
         """A sample assuming zero linear acceleration (used before the first step)."""

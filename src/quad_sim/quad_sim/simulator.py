@@ -27,6 +27,7 @@ from .state import (
     readonly_split,
     rotation_entries,
     unchecked_frame,
+    unchecked_imu_sample,
     unchecked_odometry,
     unchecked_state,
 )
@@ -116,13 +117,15 @@ class PeriodReadings:
     def frame(self, imu: Imu, stamp_ns: int, speeds: Sequence[float]) -> tuple[RigidBodyState, SensorFrame]:
         """(the state at the end of the period, its frame); speeds: rotor speeds at the end. Draws the noise."""
         position, _, velocity, rate = self._last
-        sample, body = imu.measure_rotated(self._rotations, self._accel_world, self._rates, self._dt, velocity)
-        pos, orn, lin, ang, body_lin, body_ang, motor_speeds = readonly_split(
-            [*position, *self._unit, *velocity, *rate, *body[3:], *body[:3], *speeds], (3, 4, 3, 3, 3, 3, len(speeds))
+        imu_values, body = imu.measure_rotated(self._rotations, self._accel_world, self._rates, self._dt, velocity)
+        # One buffer for every array of the state and the frame; the odometry shares the state's pose.
+        pos, orn, lin, ang, body_lin, body_ang, accel, gyro, motor_speeds = readonly_split(
+            [*position, *self._unit, *velocity, *rate, *body[3:], *body[:3], *imu_values, *speeds],
+            (3, 4, 3, 3, 3, 3, 3, 3, len(speeds)),
         )
         state = unchecked_state(pos, orn, lin, ang)
         odom = unchecked_odometry(pos, orn, body_lin, body_ang)
-        return state, unchecked_frame(stamp_ns, sample, odom, motor_speeds)
+        return state, unchecked_frame(stamp_ns, unchecked_imu_sample(accel, gyro), odom, motor_speeds)
 
 
 class Simulator:
