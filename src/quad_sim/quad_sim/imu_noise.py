@@ -66,7 +66,7 @@ class ImuNoise:
         self._gyro_bias = [0.0, 0.0, 0.0]
         self._accel_bias = [0.0, 0.0, 0.0]
         self._dt = math.nan
-        self._coeff = np.zeros((4, 1))
+        self._coeff = (0.0, 0.0, 0.0, 0.0)
         self._phi = (1.0, 1.0)
 
     @property
@@ -95,7 +95,8 @@ class ImuNoise:
         phi_g, sb_g = gauss_markov(p.gyro_random_walk, p.gyro_bias_correlation_time, dt)
         phi_a, sb_a = gauss_markov(p.accel_random_walk, p.accel_bias_correlation_time, dt)
         root = math.sqrt(dt)
-        self._coeff = np.array([[sb_g], [p.gyro_noise_density / root], [sb_a], [p.accel_noise_density / root]])
+        # Gyro bias step, gyro white, accel bias step, accel white: the rows of the per-sample draw.
+        self._coeff = (sb_g, p.gyro_noise_density / root, sb_a, p.accel_noise_density / root)
         self._phi = (phi_g, phi_a)
         self._dt = dt
 
@@ -112,20 +113,20 @@ class ImuNoise:
         if dt > 0.0:
             if dt != self._dt:
                 self._coefficients(dt)
-            # Rows gyro bias step, gyro white, accel bias step, accel white, flattened.
-            z = (self._coeff * self._rng.standard_normal((4, 3))).reshape(12).tolist()
+            gs, gw, as_, aw = self._rng.standard_normal((4, 3)).tolist()  # rows as in self._coeff
+            c_gs, c_gw, c_as, c_aw = self._coeff
             phi_g, phi_a = self._phi
             g0, g1, g2 = self._gyro_bias
             a0, a1, a2 = self._accel_bias
-            self._gyro_bias = gb = [phi_g * g0 + z[0], phi_g * g1 + z[1], phi_g * g2 + z[2]]
-            self._accel_bias = ab = [phi_a * a0 + z[6], phi_a * a1 + z[7], phi_a * a2 + z[8]]
+            self._gyro_bias = gb = [phi_g * g0 + c_gs * gs[0], phi_g * g1 + c_gs * gs[1], phi_g * g2 + c_gs * gs[2]]
+            self._accel_bias = ab = [phi_a * a0 + c_as * as_[0], phi_a * a1 + c_as * as_[1], phi_a * a2 + c_as * as_[2]]
             return [
-                f[0] + ao[0] + ab[0] + z[9],
-                f[1] + ao[1] + ab[1] + z[10],
-                f[2] + ao[2] + ab[2] + z[11],
-                w[0] + go[0] + gb[0] + z[3],
-                w[1] + go[1] + gb[1] + z[4],
-                w[2] + go[2] + gb[2] + z[5],
+                f[0] + ao[0] + ab[0] + c_aw * aw[0],
+                f[1] + ao[1] + ab[1] + c_aw * aw[1],
+                f[2] + ao[2] + ab[2] + c_aw * aw[2],
+                w[0] + go[0] + gb[0] + c_gw * gw[0],
+                w[1] + go[1] + gb[1] + c_gw * gw[1],
+                w[2] + go[2] + gb[2] + c_gw * gw[2],
             ]
         gb, ab = self._gyro_bias, self._accel_bias
         return [f[i] + ao[i] + ab[i] for i in range(3)] + [w[i] + go[i] + gb[i] for i in range(3)]

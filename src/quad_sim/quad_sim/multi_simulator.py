@@ -98,6 +98,7 @@ class MultiSimulator:
         self._initial_speed = speed
         self._motors = [MotorModel(params, dt=self._dt, initial_speed=speed) for _ in range(n)]
         self._imus = [Imu(params.gravity, noise) for noise in noises]
+        self._gravity = self._imus[0].gravity
         self._rotors = len(params.rotors)
         self._list_loads = RotorLoads(params)
         self._points = self._list_loads.points
@@ -143,6 +144,7 @@ class MultiSimulator:
         for motors in self._motors:
             motors.reset(self._initial_speed)
         self._states = self._world.states()
+        self._velocities: list[Sequence[float]] = [s.linear_velocity.tolist() for s in self._states]
         self._time_ns = 0
         self._frames = [
             SensorFrame(0, imu.measure_static(s), odometry(s), m.speeds)
@@ -184,10 +186,8 @@ class MultiSimulator:
             for history, raw in zip(histories, world.step_lists(step_loads), strict=True):
                 history.append(raw)
         # Every vehicle is checked before any draws IMU noise, as with one state per sub-step.
-        periods = [
-            PeriodReadings(s.linear_velocity.tolist(), h, self._dt, imu.gravity)
-            for s, h, imu in zip(self._states, histories, self._imus, strict=True)
-        ]
+        g, dt = self._gravity, self._dt
+        periods = [PeriodReadings(v, h, dt, g) for v, h in zip(self._velocities, histories, strict=True)]
         for i, period in enumerate(periods):
             if not period.finite:
                 raise SimError(f"physics diverged at t = {self._time_ns} ns: vehicle {i}'s state is not finite")
@@ -195,6 +195,7 @@ class MultiSimulator:
         done = [period.frame(imu, self._time_ns, w) for period, imu, w in zip(periods, self._imus, speeds, strict=True)]
         self._states = [state for state, _ in done]
         self._frames = [frame for _, frame in done]
+        self._velocities = [h[-1][2] for h in histories]
         return list(self._frames)
 
     def close(self) -> None:

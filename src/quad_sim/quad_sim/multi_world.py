@@ -21,12 +21,10 @@ import pybullet as p
 from .backend import RawState
 from .errors import SimConfigError, SimError
 from .pybullet_backend import (
-    apply_load_lists,
     apply_loads,
     body_state,
     load_vehicles,
     open_world,
-    read_body,
     reset_body,
 )
 from .state import RigidBodyState
@@ -137,11 +135,15 @@ class MultiBodyWorld:
         The same Bullet calls as step() then states(). No checks: for callers that build the
         loads themselves (MultiSimulator, from RotorLoads), one per vehicle.
         """
-        cid = self._client
+        # apply_load_lists and read_body, inlined as in PyBulletBackend.step_lists.
+        cid, frame, apply_force, apply_torque = self._client, p.LINK_FRAME, p.applyExternalForce, p.applyExternalTorque
         for body, (forces, points, torque) in zip(self._bodies, loads, strict=True):
-            apply_load_lists(cid, body, forces, points, torque)
+            for force, point in zip(forces, points, strict=True):
+                apply_force(body, -1, force, point, frame, cid)
+            apply_torque(body, -1, torque, frame, cid)
         p.stepSimulation(cid)
-        return [read_body(cid, body) for body in self._bodies]
+        pose, velocity = p.getBasePositionAndOrientation, p.getBaseVelocity
+        return [(*pose(body, cid), *velocity(body, cid)) for body in self._bodies]
 
     def states(self) -> list[RigidBodyState]:
         """Every body's state at the end of the last step (angular velocity in the world frame)."""

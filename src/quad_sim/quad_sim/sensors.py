@@ -143,11 +143,15 @@ class Imu:
         means add the steps in order from 0.0, as numpy's reduction does, and divide by k.
         """
         k = len(rotations) // 9
-        matrices = rotations + rotations + rotations[-9:] if extra else rotations + rotations
-        vectors = accel_world + rates + list(extra)
+        if extra:
+            matrices = rotations + rotations + rotations[-9:]
+            vectors = accel_world + rates + list(extra)
+        else:
+            matrices = rotations + rotations
+            vectors = accel_world + rates
         n = len(vectors) // 3
         rt = np.array(matrices).reshape(n, 3, 3).transpose(0, 2, 1)
-        body = np.matmul(rt, np.array(vectors).reshape(n, 3, 1)).reshape(3 * n).tolist()
+        body = (rt @ np.array(vectors).reshape(n, 3, 1)).reshape(3 * n).tolist()
         accel = _mean_of(body, 0, k)
         gyro = _mean_of(body, 3 * k, k)
         return self._noisy_values(accel, gyro, dt * k), body[6 * k - 3 :]

@@ -103,7 +103,8 @@ class PeriodReadings:
             norm = math.sqrt(q.dot(q))
             if not 1e-9 <= norm < math.inf:
                 raise bad_quaternion(orientation)
-            unit = [c / norm for c in orientation]
+            x, y, z, w = orientation
+            unit = [x / norm, y / norm, z / norm, w / norm]
             rotations += rotation_entries(*unit)
             accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + gravity]
             rates += rate
@@ -181,6 +182,7 @@ class Simulator:
         self._motors = MotorModel(params, dt=self._dt, initial_speed=speed)
         # The noise model is bound here once; step() never branches on options.
         self._imu = Imu(params.gravity, noise)
+        self._gravity = self._imu.gravity
         # Likewise the loads function: the rotors alone, or the rotors plus the effects.
         self._effects = tuple(effects)
         self._loads: LoadsFn = self._rotor_loads if not self._effects else self._loads_with_effects
@@ -225,6 +227,7 @@ class Simulator:
         self._backend.reset(self._initial_state)
         self._motors.reset(self._initial_speed)
         self._state = self._backend.state()
+        self._velocity: Sequence[float] = self._state.linear_velocity.tolist()  # where the next period starts
         self._time_ns = 0
         self._frame = SensorFrame(0, self._imu.measure_static(self._state), odometry(self._state), self._motors.speeds)
         return self._frame
@@ -261,11 +264,12 @@ class Simulator:
             speeds = advance(cmd)
             forces, torque = loads(speeds)
             steps.append(step_lists(forces, points, torque))
-        period = PeriodReadings(self._state.linear_velocity.tolist(), steps, self._dt, self._imu.gravity)
+        period = PeriodReadings(self._velocity, steps, self._dt, self._gravity)
         if not period.finite:
             raise SimError(f"physics diverged at t = {self._time_ns} ns: state is not finite")
         self._time_ns += self._substeps * self._physics_period_ns
         self._state, self._frame = period.frame(self._imu, self._time_ns, speeds)
+        self._velocity = steps[-1][2]
         return self._frame
 
     def _step_states(self, cmd: list[float]) -> SensorFrame:

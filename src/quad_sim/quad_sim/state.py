@@ -7,6 +7,8 @@ Units are SI: m, m/s, rad/s, m/s^2, and integer nanoseconds for stamps.
 
 from __future__ import annotations
 
+import functools
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TypeVar
@@ -194,15 +196,17 @@ class SensorFrame:
 # the pose. The records are the same otherwise: same types, shapes and numbers.
 
 
-def readonly_split(values: Sequence[float], sizes: Sequence[int]) -> list[np.ndarray]:
+def readonly_split(values: Sequence[float], sizes: tuple[int, ...]) -> list[np.ndarray]:
     """Consecutive read-only views of one new float array of `values`, one view per size."""
     buffer = np.array(values, dtype=float)
     buffer.setflags(write=False)
-    views, start = [], 0
-    for size in sizes:
-        views.append(buffer[start : start + size])
-        start += size
-    return views
+    return [buffer[part] for part in _parts(sizes)]
+
+
+@functools.cache
+def _parts(sizes: tuple[int, ...]) -> tuple[slice, ...]:
+    ends = tuple(itertools.accumulate(sizes))
+    return tuple(slice(end - size, end) for size, end in zip(sizes, ends, strict=True))
 
 
 def _record(cls: type[_R], **fields: object) -> _R:
