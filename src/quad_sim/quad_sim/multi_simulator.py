@@ -16,12 +16,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .aero import Effect
 from .backend import RawState
 from .errors import SimConfigError, SimError
 from .motors import MotorModel, RotorLoads
 from .multi_world import ListLoads, MultiBodyWorld
 from .sensors import Imu, NoiseModel, odometry
-from .simulator import NS_PER_S, PeriodReadings, initial_speed, step_timing  # the same rules as Simulator
+from .simulator import (  # the same rules and arithmetic as Simulator
+    NS_PER_S,
+    PeriodReadings,
+    initial_speed,
+    loads_with_effects,
+    step_timing,
+)
 from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
 
 if TYPE_CHECKING:
@@ -52,12 +59,41 @@ def formation_positions(
     return [(float(i % columns) * spacing, float(i // columns) * spacing, float(z)) for i in range(n)]
 
 
+def _check_effects(n: int, effects: Sequence[Sequence[Effect]] | None) -> tuple[tuple[Effect, ...], ...]:
+    if effects is None:
+        return ((),) * n
+    if len(effects) != n:
+        raise SimConfigError(f"effects: expected one sequence of effects per vehicle ({n}) or None, got {len(effects)}")
+    out = []
+    owner: dict[int, int] = {}
+    for i, vehicle in enumerate(effects):
+        if not isinstance(vehicle, Sequence):
+            raise SimConfigError(f"effects[{i}]: expected a sequence of effects for vehicle {i}, got {vehicle!r}")
+        for effect in vehicle:
+            # Effects keep state (rotor inertia its last speeds, wind its gusts): one owner each.
+            j = owner.setdefault(id(effect), i)
+            if j != i:
+                raise SimConfigError(
+                    f"effects: vehicles {j} and {i} share one {type(effect).__name__} object; "
+                    "give each vehicle its own (e.g. aero_config.make_effects once per vehicle)"
+                )
+        out.append(tuple(vehicle))
+    return tuple(out)
+
+
 class MultiSimulator:
     """n vehicles in one MultiBodyWorld, stepped one sensor period at a time.
 
     initial_positions: one per vehicle, centre of mass (m, world); any z below half the body
     height means "on the ground", as in Simulator. noise_models: one per vehicle (give each its
     own generator, or their noise is correlated), or None for ideal IMUs throughout.
+    initial_velocities: one per vehicle (m/s, world), or None for all at rest.
+
+    effects: one sequence of aero effects per vehicle (() for none), or None for none at all,
+    applied to each vehicle as Simulator applies its own. Effects keep state (wind gusts, the
+    rotor inertia's last speeds), so an effect object belongs to one vehicle: build each
+    vehicle's with its own aero_config.make_effects call. A vehicle with effects equals a
+    Simulator with the same effects bit for bit, as without.
     """
 
     def __init__(
@@ -70,6 +106,8 @@ class MultiSimulator:
         initial_positions: Sequence[Sequence[float]],
         initial_rotor_speed: float | None = None,
         noise_models: Sequence[NoiseModel | None] | None = None,
+        effects: Sequence[Sequence[Effect]] | None = None,
+        initial_velocities: Sequence[Sequence[float]] | None = None,
         gui: bool = False,
     ) -> None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -88,12 +126,20 @@ class MultiSimulator:
         noises: Sequence[NoiseModel | None] = [None] * n if noise_models is None else noise_models
         if len(noises) != n:
             raise SimConfigError(f"noise_models: expected one per vehicle ({n}) or None, got {len(noises)}")
+        velocities = np.zeros((n, 3)) if initial_velocities is None else np.array(initial_velocities, dtype=float)
+        if velocities.shape != (n, 3) or not np.all(np.isfinite(velocities)):
+            raise SimConfigError(
+                f"initial_velocities must be {n} velocities of three finite numbers (m/s) or None, "
+                f"got {initial_velocities!r}"
+            )
+        vehicle_effects = _check_effects(n, effects)
 
         self._params = params
         self._n = n
         self._world = MultiBodyWorld(params, n, dt=self._dt, positions=positions.tolist(), gui=gui)
         self._initial_states = [
-            RigidBodyState(pos, np.array(IDENTITY_QUATERNION), np.zeros(3), np.zeros(3)) for pos in positions
+            RigidBodyState(pos, np.array(IDENTITY_QUATERNION), vel, np.zeros(3))
+            for pos, vel in zip(positions, velocities, strict=True)
         ]
         self._initial_speed = speed
         self._motors = [MotorModel(params, dt=self._dt, initial_speed=speed) for _ in range(n)]
@@ -102,6 +148,7 @@ class MultiSimulator:
         self._rotors = len(params.rotors)
         self._list_loads = RotorLoads(params)
         self._points = self._list_loads.points
+        self._effects = vehicle_effects
         self.reset()
 
     @property
@@ -111,6 +158,11 @@ class MultiSimulator:
     @property
     def n(self) -> int:
         return self._n
+
+    @property
+    def effects(self) -> tuple[tuple[Effect, ...], ...]:
+        """Each vehicle's aero effects (as Simulator.effects), in vehicle order."""
+        return self._effects
 
     @property
     def world(self) -> MultiBodyWorld:
@@ -177,12 +229,21 @@ class MultiSimulator:
         advances = [m.advance for m in self._motors]
         histories: list[list[RawState]] = [[] for _ in range(self._n)]
         speeds: list[list[float]] = []
-        for _ in range(self._substeps):
+        effects = self._effects
+        for j in range(self._substeps):
             speeds = [advance(c) for advance, c in zip(advances, cmds, strict=True)]
             step_loads: list[ListLoads] = []
-            for w in speeds:
-                forces, torque = loads(w)
-                step_loads.append((forces, points, torque))
+            for i, w in enumerate(speeds):
+                if not effects[i]:
+                    forces, torque = loads(w)
+                    step_loads.append((forces, points, torque))
+                    continue
+                # As Simulator with effects: the state at the start of the step, through the public
+                # constructor (as PyBulletBackend.state builds it), and the loads as arrays.
+                state = self._states[i] if j == 0 else RigidBodyState(*map(np.array, histories[i][-1]))
+                time_s = (self._time_ns + j * self._physics_period_ns) / NS_PER_S
+                f, pts, t = loads_with_effects(self._params, effects[i], state, np.array(w), time_s)
+                step_loads.append((f.tolist(), pts.tolist(), t.tolist()))
             for history, raw in zip(histories, world.step_lists(step_loads), strict=True):
                 history.append(raw)
         # Every vehicle is checked before any draws IMU noise, as with one state per sub-step.

@@ -75,6 +75,21 @@ def initial_speed(params: VehicleParams, speed: float | None) -> float:
     return value
 
 
+def loads_with_effects(
+    params: VehicleParams, effects: Sequence[Effect], state: RigidBodyState, speeds: np.ndarray, time_s: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rotors' loads plus the effects': their summed force one more force at the centre of mass
+    (body point 0, 0, 0), their summed torque added to the rotors'. Body frame, as rotor_loads."""
+    forces, points, torque = rotor_loads(params, speeds)
+    extra_force = np.zeros(3)
+    extra_torque = np.zeros(3)
+    for effect in effects:
+        f, t = effect.loads(state, speeds, time_s)
+        extra_force += f
+        extra_torque += t
+    return np.vstack((forces, extra_force)), np.vstack((points, np.zeros(3))), torque + extra_torque
+
+
 class PeriodReadings:
     """One vehicle's engine readings over a sensor period, turned into its state and frame.
 
@@ -244,14 +259,7 @@ class Simulator:
     def _loads_with_effects(
         self, state: RigidBodyState, speeds: np.ndarray, time_s: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        forces, points, torque = rotor_loads(self._params, speeds)
-        extra_force = np.zeros(3)
-        extra_torque = np.zeros(3)
-        for effect in self._effects:
-            f, t = effect.loads(state, speeds, time_s)
-            extra_force += f
-            extra_torque += t
-        return np.vstack((forces, extra_force)), np.vstack((points, np.zeros(3))), torque + extra_torque
+        return loads_with_effects(self._params, self._effects, state, speeds, time_s)
 
     def step(self, command: np.ndarray | Sequence[float]) -> SensorFrame:
         """Hold `command` ((n,) rotor speeds, rad/s) for one sensor period; return the new frame."""

@@ -1,0 +1,144 @@
+"""MultiSimulator's per-vehicle aero effects and initial velocities."""
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_sim.aero import BodyDrag, StillAir
+from quad_sim.aero_config import load_effects
+from quad_sim.backend import BackendKind, make_backend
+from quad_sim.errors import SimConfigError
+from quad_sim.multi_simulator import MultiSimulator
+from quad_sim.sensors import WhiteNoise
+from quad_sim.simulator import Simulator
+from quad_sim.state import SensorFrame
+
+
+@pytest.fixture(scope="module")
+def params() -> VehicleParams:
+    return load_vehicle(default_vehicle())
+
+
+@pytest.fixture
+def made() -> Iterator[list[MultiSimulator | Simulator]]:
+    sims: list[MultiSimulator | Simulator] = []
+    yield sims
+    for sim in sims:
+        sim.close()
+
+
+def _frame_arrays(f: SensorFrame) -> list[np.ndarray]:
+    return [
+        f.imu.linear_acceleration,
+        f.imu.angular_velocity,
+        f.odometry.position,
+        f.odometry.orientation,
+        f.odometry.linear_velocity,
+        f.odometry.angular_velocity,
+        f.motor_speeds,
+    ]
+
+
+def _frames_equal(a: SensorFrame, b: SensorFrame) -> bool:
+    arrays = zip(_frame_arrays(a), _frame_arrays(b), strict=True)
+    return a.stamp_ns == b.stamp_ns and all(np.array_equal(x, y) for x, y in arrays)
+
+
+def test_a_vehicle_with_effects_equals_simulator_bit_for_bit(
+    params: VehicleParams, made: list[MultiSimulator | Simulator]
+) -> None:
+    """Outdoor aero (gusty wind, rotor and body drag, ground effect, rotor inertia), moving start, noise."""
+    start, velocity = (0.2, -0.1, 0.0), (1.5, -0.5, 0.0)
+    single = Simulator(
+        params,
+        backend=make_backend(BackendKind.PYBULLET, params, dt=1e-3),
+        initial_position=start,
+        initial_velocity=velocity,
+        noise=WhiteNoise(0.01, 0.1, np.random.default_rng(7)),
+        effects=load_effects("outdoor", params, np.random.default_rng(3)),
+    )
+    multi = MultiSimulator(
+        params,
+        1,
+        initial_positions=[start],
+        initial_velocities=[velocity],
+        noise_models=[WhiteNoise(0.01, 0.1, np.random.default_rng(7))],
+        effects=[load_effects("outdoor", params, np.random.default_rng(3))],
+    )
+    made += [single, multi]
+    assert len(multi.effects[0]) == len(single.effects) > 0
+    assert _frames_equal(single.frame, multi.frames[0])
+    phases = np.array([0.0, 0.7, 1.9, 3.1])
+    for k in range(400):
+        cmd = params.hover_speed * (1.04 + 0.03 * np.sin(0.05 * k + phases))
+        a = single.step(cmd)
+        (b,) = multi.step([cmd])
+        assert _frames_equal(a, b), f"frames differ at step {k}"
+    assert a.odometry.position[2] > 0.2  # it took off, in the wind
+    single.reset()
+    multi.reset()
+    for k in range(50):
+        cmd = np.full(4, params.hover_speed * 1.1)
+        assert _frames_equal(single.step(cmd), multi.step([cmd])[0]), f"frames differ at step {k} after reset"
+
+
+def test_effects_act_only_on_their_vehicle(params: VehicleParams, made: list[MultiSimulator | Simulator]) -> None:
+    """Same start speed; the vehicle with drag slows down, the other keeps its speed."""
+    multi = MultiSimulator(
+        params,
+        2,
+        initial_positions=[(0.0, 0.0, 2.0), (0.0, 2.0, 2.0)],
+        initial_velocities=[(3.0, 0.0, 0.0), (3.0, 0.0, 0.0)],
+        initial_rotor_speed=params.hover_speed,
+        effects=[(BodyDrag((0.3, 0.3, 0.3), (0.0, 0.0, 0.0), StillAir()),), ()],
+    )
+    made.append(multi)
+    for _ in range(100):
+        multi.step([np.full(4, params.hover_speed)] * 2)
+    dragged, free = (s.linear_velocity[0] for s in multi.states)
+    assert free == pytest.approx(3.0, abs=1e-9)
+    assert dragged < 2.9
+
+
+def test_initial_velocities(params: VehicleParams, made: list[MultiSimulator | Simulator]) -> None:
+    multi = MultiSimulator(
+        params,
+        2,
+        initial_positions=[(0.0, 0.0, 2.0), (0.0, 2.0, 2.0)],
+        initial_velocities=[(1.0, -2.0, 0.5), (0.0, 0.0, 0.0)],
+        initial_rotor_speed=params.hover_speed,
+    )
+    made.append(multi)
+    assert np.array_equal(multi.states[0].linear_velocity, [1.0, -2.0, 0.5])
+    assert np.array_equal(multi.states[1].linear_velocity, [0.0, 0.0, 0.0])
+    multi.step([np.full(4, params.hover_speed)] * 2)
+    multi.reset()  # back to the initial velocities, not to rest
+    assert np.array_equal(multi.states[0].linear_velocity, [1.0, -2.0, 0.5])
+
+
+def _shared_drag() -> list[tuple[BodyDrag, ...]]:
+    drag = BodyDrag((0.1, 0.1, 0.1), (0.0, 0.0, 0.0), StillAir())
+    return [(drag,), (drag,)]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"initial_velocities": [(0.0, 0.0, 0.0)]}, r"initial_velocities must be 2 velocities"),
+        ({"initial_velocities": [(0.0, 0.0), (0.0, 0.0)]}, r"initial_velocities must be 2 velocities"),
+        ({"initial_velocities": [(0.0, 0.0, np.nan), (0.0, 0.0, 0.0)]}, r"initial_velocities must be 2 velocities"),
+        ({"effects": [()]}, r"effects: expected one sequence of effects per vehicle \(2\) or None, got 1"),
+        ({"effects": [(), (), ()]}, r"effects: expected one sequence of effects per vehicle \(2\) or None, got 3"),
+        (
+            {"effects": [(), BodyDrag((0.1, 0.1, 0.1), (0.0, 0.0, 0.0), StillAir())]},
+            r"effects\[1\]: expected a sequence of effects for vehicle 1",
+        ),
+        ({"effects": _shared_drag()}, r"effects: vehicles 0 and 1 share one BodyDrag object"),
+    ],
+)
+def test_option_errors(params: VehicleParams, kwargs: dict, match: str) -> None:
+    with pytest.raises(SimConfigError, match=match):
+        MultiSimulator(params, 2, initial_positions=[(0.0, 0.0, 1.0), (1.0, 0.0, 1.0)], **kwargs)
