@@ -1,4 +1,4 @@
-"""MultiSimulator's per-vehicle aero effects and initial velocities."""
+"""MultiSimulator's per-vehicle aero effects and initial velocities, and contacts between vehicles."""
 
 from collections.abc import Iterator
 
@@ -11,7 +11,7 @@ from quad_sim.aero import BodyDrag, StillAir
 from quad_sim.aero_config import load_effects
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError
-from quad_sim.multi_simulator import MultiSimulator
+from quad_sim.multi_simulator import Formation, MultiSimulator, formation_positions
 from quad_sim.sensors import WhiteNoise
 from quad_sim.simulator import Simulator
 from quad_sim.state import SensorFrame
@@ -142,3 +142,41 @@ def _shared_drag() -> list[tuple[BodyDrag, ...]]:
 def test_option_errors(params: VehicleParams, kwargs: dict, match: str) -> None:
     with pytest.raises(SimConfigError, match=match):
         MultiSimulator(params, 2, initial_positions=[(0.0, 0.0, 1.0), (1.0, 0.0, 1.0)], **kwargs)
+
+
+def test_vehicles_pushed_together_touch(params: VehicleParams, made: list[MultiSimulator | Simulator]) -> None:
+    """Side by side 1 cm apart at hover; vehicle 0 moves towards vehicle 1 at 1 m/s: touch after ~10 ms."""
+    width = params.body_size[0]
+    multi = MultiSimulator(
+        params,
+        3,
+        initial_positions=[(0.0, 0.0, 1.0), (width + 0.01, 0.0, 1.0), (0.0, 3.0, 1.0)],
+        initial_velocities=[(1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)],
+        initial_rotor_speed=params.hover_speed,
+    )
+    made.append(multi)
+    hover = [np.full(4, params.hover_speed)] * 3
+    assert multi.contacts() == []
+    seen = []
+    for _ in range(10):  # 20 ms
+        multi.step(hover)
+        seen.append(multi.contacts())
+    assert seen[0] == []  # 2 ms: still 8 mm apart
+    assert [(0, 1)] in seen
+    assert seen[-1] == [(0, 1)]  # no restitution: they stay together
+    assert multi.states[1].linear_velocity[0] > 0.3  # and vehicle 1 was pushed
+
+
+def test_vehicles_far_apart_never_touch(params: VehicleParams, made: list[MultiSimulator | Simulator]) -> None:
+    n = 4
+    multi = MultiSimulator(
+        params,
+        n,
+        initial_positions=formation_positions(n, Formation.GRID, 1.0, z=1.0),
+        initial_velocities=[(0.2, 0.0, 0.0), (-0.2, 0.0, 0.0), (0.0, 0.2, 0.0), (0.0, -0.2, 0.0)],
+        initial_rotor_speed=params.hover_speed,
+    )
+    made.append(multi)
+    for _ in range(200):
+        multi.step([np.full(4, params.hover_speed)] * n)
+        assert multi.contacts() == []

@@ -94,6 +94,8 @@ class MultiSimulator:
     rotor inertia's last speeds), so an effect object belongs to one vehicle: build each
     vehicle's with its own aero_config.make_effects call. A vehicle with effects equals a
     Simulator with the same effects bit for bit, as without.
+
+    contacts() lists the pairs of vehicles whose bodies touch after the last step.
     """
 
     def __init__(
@@ -163,6 +165,10 @@ class MultiSimulator:
     def effects(self) -> tuple[tuple[Effect, ...], ...]:
         """Each vehicle's aero effects (as Simulator.effects), in vehicle order."""
         return self._effects
+
+    def contacts(self) -> list[tuple[int, int]]:
+        """Pairs (i, j), i < j, of vehicles whose bodies touch now (MultiBodyWorld.contacts)."""
+        return self._world.contacts()
 
     @property
     def world(self) -> MultiBodyWorld:

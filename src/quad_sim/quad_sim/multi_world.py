@@ -145,6 +145,18 @@ class MultiBodyWorld:
         pose, velocity = p.getBasePositionAndOrientation, p.getBaseVelocity
         return [(*pose(body, cid), *velocity(body, cid)) for body in self._bodies]
 
+    def contacts(self) -> list[tuple[int, int]]:
+        """Pairs (i, j), i < j, of vehicles whose bodies touch: getContactPoints has a point between
+        the two bodies. Those are the contacts the last stepSimulation found (after reset(), still
+        the ones before it): one query of the whole world, filtered, not one per pair."""
+        index = {body: i for i, body in enumerate(self._bodies)}
+        pairs = set()
+        for point in p.getContactPoints(physicsClientId=self._client):
+            i, j = index.get(point[1]), index.get(point[2])
+            if i is not None and j is not None and i != j:
+                pairs.add((min(i, j), max(i, j)))
+        return sorted(pairs)
+
     def states(self) -> list[RigidBodyState]:
         """Every body's state at the end of the last step (angular velocity in the world frame)."""
         return [body_state(self._client, body) for body in self._bodies]
