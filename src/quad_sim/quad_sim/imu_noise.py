@@ -26,7 +26,7 @@ import numpy as np
 
 from .sensor_config import ImuNoiseParams
 from .sensors import IdealNoise, NoiseModel
-from .state import ImuSample
+from .state import ImuSample, imu_sample_of
 
 
 def gauss_markov(drive_density: float, tau: float, dt: float) -> tuple[float, float]:
@@ -59,11 +59,15 @@ class ImuNoise:
         on = rng.standard_normal((2, 3))
         self._gyro_on = params.gyro_turn_on_bias_sigma * on[0]
         self._accel_on = params.accel_turn_on_bias_sigma * on[1]
-        self._gyro_bias = np.zeros(3)
-        self._accel_bias = np.zeros(3)
+        # The per-sample arithmetic is on plain floats: numpy's per-call cost on 3-vectors is most
+        # of a sample's cost, and the float operations are the same IEEE ones, element by element.
+        self._gyro_on_list: list[float] = self._gyro_on.tolist()
+        self._accel_on_list: list[float] = self._accel_on.tolist()
+        self._gyro_bias = [0.0, 0.0, 0.0]
+        self._accel_bias = [0.0, 0.0, 0.0]
         self._dt = math.nan
-        self._coeff = np.zeros((4, 1))
-        self._phi = np.ones(2)
+        self._coeff = (0.0, 0.0, 0.0, 0.0)
+        self._phi = (1.0, 1.0)
 
     @property
     def gyro_turn_on_bias(self) -> np.ndarray:
@@ -78,12 +82,12 @@ class ImuNoise:
     @property
     def gyro_bias(self) -> np.ndarray:
         """rad/s: turn-on bias plus the current Gauss-Markov bias."""
-        return self._gyro_on + self._gyro_bias
+        return self._gyro_on + np.array(self._gyro_bias)
 
     @property
     def accel_bias(self) -> np.ndarray:
         """m/s^2: turn-on bias plus the current Gauss-Markov bias."""
-        return self._accel_on + self._accel_bias
+        return self._accel_on + np.array(self._accel_bias)
 
     def _coefficients(self, dt: float) -> None:
         # The period is almost always the same; exp and sqrt once per change, not per sample.
@@ -91,25 +95,41 @@ class ImuNoise:
         phi_g, sb_g = gauss_markov(p.gyro_random_walk, p.gyro_bias_correlation_time, dt)
         phi_a, sb_a = gauss_markov(p.accel_random_walk, p.accel_bias_correlation_time, dt)
         root = math.sqrt(dt)
-        self._coeff = np.array([[sb_g], [p.gyro_noise_density / root], [sb_a], [p.accel_noise_density / root]])
-        self._phi = np.array([phi_g, phi_a])
+        # Gyro bias step, gyro white, accel bias step, accel white: the rows of the per-sample draw.
+        self._coeff = (sb_g, p.gyro_noise_density / root, sb_a, p.accel_noise_density / root)
+        self._phi = (phi_g, phi_a)
         self._dt = dt
 
     def apply(self, sample: ImuSample, dt: float) -> ImuSample:
+        values = self.noisy_values(sample.linear_acceleration.tolist(), sample.angular_velocity.tolist(), dt)
+        return imu_sample_of(values[:3], values[3:])
+
+    def noisy_values(self, linear_acceleration: list[float], angular_velocity: list[float], dt: float) -> list[float]:
+        """apply() on floats (sensors.FloatNoiseModel)."""
         if not (math.isfinite(dt) and dt >= 0.0):
             raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
+        f, w = linear_acceleration, angular_velocity
+        ao, go = self._accel_on_list, self._gyro_on_list
         if dt > 0.0:
             if dt != self._dt:
                 self._coefficients(dt)
-            z = self._coeff * self._rng.standard_normal((4, 3))
-            self._gyro_bias = self._phi[0] * self._gyro_bias + z[0]
-            self._accel_bias = self._phi[1] * self._accel_bias + z[2]
-            gyro = sample.angular_velocity + self._gyro_on + self._gyro_bias + z[1]
-            accel = sample.linear_acceleration + self._accel_on + self._accel_bias + z[3]
-        else:
-            gyro = sample.angular_velocity + self._gyro_on + self._gyro_bias
-            accel = sample.linear_acceleration + self._accel_on + self._accel_bias
-        return ImuSample(accel, gyro)
+            gs, gw, as_, aw = self._rng.standard_normal((4, 3)).tolist()  # rows as in self._coeff
+            c_gs, c_gw, c_as, c_aw = self._coeff
+            phi_g, phi_a = self._phi
+            g0, g1, g2 = self._gyro_bias
+            a0, a1, a2 = self._accel_bias
+            self._gyro_bias = gb = [phi_g * g0 + c_gs * gs[0], phi_g * g1 + c_gs * gs[1], phi_g * g2 + c_gs * gs[2]]
+            self._accel_bias = ab = [phi_a * a0 + c_as * as_[0], phi_a * a1 + c_as * as_[1], phi_a * a2 + c_as * as_[2]]
+            return [
+                f[0] + ao[0] + ab[0] + c_aw * aw[0],
+                f[1] + ao[1] + ab[1] + c_aw * aw[1],
+                f[2] + ao[2] + ab[2] + c_aw * aw[2],
+                w[0] + go[0] + gb[0] + c_gw * gw[0],
+                w[1] + go[1] + gb[1] + c_gw * gw[1],
+                w[2] + go[2] + gb[2] + c_gw * gw[2],
+            ]
+        gb, ab = self._gyro_bias, self._accel_bias
+        return [f[i] + ao[i] + ab[i] for i in range(3)] + [w[i] + go[i] + gb[i] for i in range(3)]
 
 
 def make_imu_noise(params: ImuNoiseParams, rng: np.random.Generator) -> NoiseModel:

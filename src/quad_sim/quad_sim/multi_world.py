@@ -18,8 +18,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 
+from .backend import RawState
 from .errors import SimConfigError, SimError
-from .pybullet_backend import apply_loads, body_state, load_vehicles, open_world, reset_body
+from .pybullet_backend import (
+    apply_loads,
+    body_state,
+    load_vehicles,
+    open_world,
+    reset_body,
+)
 from .state import RigidBodyState
 
 if TYPE_CHECKING:
@@ -27,6 +34,8 @@ if TYPE_CHECKING:
 
 # Body-frame loads of one vehicle for one step: forces (k, 3) N at points (k, 3) m, torque (3,) N m.
 BodyLoads = tuple[np.ndarray, np.ndarray, np.ndarray]
+# The same as plain lists.
+ListLoads = tuple[Sequence[Sequence[float]], Sequence[Sequence[float]], Sequence[float]]
 
 
 def _check_positions(params: VehicleParams, n: int, positions: Sequence[Sequence[float]]) -> np.ndarray:
@@ -119,6 +128,34 @@ class MultiBodyWorld:
         for body, (forces_body, points_body, torque_body) in zip(self._bodies, loads, strict=True):
             apply_loads(self._client, body, forces_body, points_body, torque_body)
         p.stepSimulation(physicsClientId=self._client)
+
+    def step_lists(self, loads: Sequence[ListLoads]) -> list[RawState]:
+        """step() for loads as plain lists, returning every body's state as Bullet's tuples (read_body).
+
+        The same Bullet calls as step() then states(). No checks: for callers that build the
+        loads themselves (MultiSimulator, from RotorLoads), one per vehicle.
+        """
+        # apply_load_lists and read_body, inlined as in PyBulletBackend.step_lists.
+        cid, frame, apply_force, apply_torque = self._client, p.LINK_FRAME, p.applyExternalForce, p.applyExternalTorque
+        for body, (forces, points, torque) in zip(self._bodies, loads, strict=True):
+            for force, point in zip(forces, points, strict=True):
+                apply_force(body, -1, force, point, frame, cid)
+            apply_torque(body, -1, torque, frame, cid)
+        p.stepSimulation(cid)
+        pose, velocity = p.getBasePositionAndOrientation, p.getBaseVelocity
+        return [(*pose(body, cid), *velocity(body, cid)) for body in self._bodies]
+
+    def contacts(self) -> list[tuple[int, int]]:
+        """Pairs (i, j), i < j, of vehicles whose bodies touch: getContactPoints has a point between
+        the two bodies. Those are the contacts the last stepSimulation found (after reset(), still
+        the ones before it): one query of the whole world, filtered, not one per pair."""
+        index = {body: i for i, body in enumerate(self._bodies)}
+        pairs = set()
+        for point in p.getContactPoints(physicsClientId=self._client):
+            i, j = index.get(point[1]), index.get(point[2])
+            if i is not None and j is not None and i != j:
+                pairs.add((min(i, j), max(i, j)))
+        return sorted(pairs)
 
     def states(self) -> list[RigidBodyState]:
         """Every body's state at the end of the last step (angular velocity in the world frame)."""

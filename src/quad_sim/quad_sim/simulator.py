@@ -15,11 +15,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .aero import Effect
-from .backend import PhysicsBackend
+from .backend import PhysicsBackend, RawState
 from .errors import SimConfigError, SimError
-from .motors import MotorModel, rotor_loads
+from .motors import MotorModel, RotorLoads, rotor_loads
 from .sensors import Imu, NoiseModel, odometry
-from .state import IDENTITY_QUATERNION, RigidBodyState, SensorFrame
+from .state import (
+    IDENTITY_QUATERNION,
+    RigidBodyState,
+    SensorFrame,
+    bad_quaternion,
+    readonly_split,
+    rotation_entries,
+    unchecked_frame,
+    unchecked_imu_sample,
+    unchecked_odometry,
+    unchecked_state,
+)
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
@@ -62,6 +73,75 @@ def initial_speed(params: VehicleParams, speed: float | None) -> float:
         limits = f"[{params.min_speed:.3f}, {params.max_speed:.3f}] rad/s"
         raise SimConfigError(f"initial_rotor_speed must be within {limits}, got {value}")
     return value
+
+
+def loads_with_effects(
+    params: VehicleParams, effects: Sequence[Effect], state: RigidBodyState, speeds: np.ndarray, time_s: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rotors' loads plus the effects': their summed force one more force at the centre of mass
+    (body point 0, 0, 0), their summed torque added to the rotors'. Body frame, as rotor_loads."""
+    forces, points, torque = rotor_loads(params, speeds)
+    extra_force = np.zeros(3)
+    extra_torque = np.zeros(3)
+    for effect in effects:
+        f, t = effect.loads(state, speeds, time_s)
+        extra_force += f
+        extra_torque += t
+    return np.vstack((forces, extra_force)), np.vstack((points, np.zeros(3))), torque + extra_torque
+
+
+class PeriodReadings:
+    """One vehicle's engine readings over a sensor period, turned into its state and frame.
+
+    velocity0: world velocity at the start of the period; steps: the k states after each
+    physics step as the engine gives them (RawState, quaternions not yet normalised). The
+    constructor raises the ValueError of RigidBodyState for a zero or non-finite quaternion;
+    `finite` says whether the last position and velocity are finite, so that a caller can
+    check every vehicle before any of them draws IMU noise.
+
+    The numbers are those of a RigidBodyState per step, Imu.measure_steps, odometry() and
+    SensorFrame, bit for bit: each quaternion is divided by sqrt(q.dot(q)), which is how
+    np.linalg.norm computes it (a BLAS dot, so numpy, not a float sum), and the rest is the same
+    IEEE arithmetic in plain floats where numpy would spend more time on the call than on the
+    few numbers, or one batched matmul (Imu.measure_rotated).
+    """
+
+    __slots__ = ("_accel_world", "_dt", "_last", "_rates", "_rotations", "_unit", "finite")
+
+    def __init__(self, velocity0: Sequence[float], steps: Sequence[RawState], dt: float, gravity: float) -> None:
+        rotations: list[float] = []
+        accel_world: list[float] = []
+        rates: list[float] = []
+        v0 = velocity0
+        for _, orientation, v1, rate in steps:
+            q = np.array(orientation)
+            norm = math.sqrt(q.dot(q))
+            if not 1e-9 <= norm < math.inf:
+                raise bad_quaternion(orientation)
+            x, y, z, w = orientation
+            unit = [x / norm, y / norm, z / norm, w / norm]
+            rotations += rotation_entries(*unit)
+            accel_world += [(v1[0] - v0[0]) / dt, (v1[1] - v0[1]) / dt, (v1[2] - v0[2]) / dt + gravity]
+            rates += rate
+            v0 = v1
+        self._rotations, self._accel_world, self._rates, self._unit = rotations, accel_world, rates, unit
+        self._dt = dt
+        self._last = steps[-1]
+        position, _, velocity, _ = self._last
+        self.finite = all(map(math.isfinite, (*position, *velocity)))
+
+    def frame(self, imu: Imu, stamp_ns: int, speeds: Sequence[float]) -> tuple[RigidBodyState, SensorFrame]:
+        """(the state at the end of the period, its frame); speeds: rotor speeds at the end. Draws the noise."""
+        position, _, velocity, rate = self._last
+        imu_values, body = imu.measure_rotated(self._rotations, self._accel_world, self._rates, self._dt, velocity)
+        # One buffer for every array of the state and the frame; the odometry shares the state's pose.
+        pos, orn, lin, ang, body_lin, body_ang, accel, gyro, motor_speeds = readonly_split(
+            [*position, *self._unit, *velocity, *rate, *body[3:], *body[:3], *imu_values, *speeds],
+            (3, 4, 3, 3, 3, 3, 3, 3, len(speeds)),
+        )
+        state = unchecked_state(pos, orn, lin, ang)
+        odom = unchecked_odometry(pos, orn, body_lin, body_ang)
+        return state, unchecked_frame(stamp_ns, unchecked_imu_sample(accel, gyro), odom, motor_speeds)
 
 
 class Simulator:
@@ -117,9 +197,15 @@ class Simulator:
         self._motors = MotorModel(params, dt=self._dt, initial_speed=speed)
         # The noise model is bound here once; step() never branches on options.
         self._imu = Imu(params.gravity, noise)
+        self._gravity = self._imu.gravity
         # Likewise the loads function: the rotors alone, or the rotors plus the effects.
         self._effects = tuple(effects)
         self._loads: LoadsFn = self._rotor_loads if not self._effects else self._loads_with_effects
+        # A backend that takes the loads as lists and returns Bullet's tuples (ListStepBackend)
+        # saves most of a physics step's Python cost; the effects need a RigidBodyState per step.
+        self._step_lists = getattr(backend, "step_lists", None) if not self._effects else None
+        self._list_loads = RotorLoads(params)
+        self._points = self._list_loads.points
         self.reset()
 
     @property
@@ -156,6 +242,7 @@ class Simulator:
         self._backend.reset(self._initial_state)
         self._motors.reset(self._initial_speed)
         self._state = self._backend.state()
+        self._velocity: Sequence[float] = self._state.linear_velocity.tolist()  # where the next period starts
         self._time_ns = 0
         self._frame = SensorFrame(0, self._imu.measure_static(self._state), odometry(self._state), self._motors.speeds)
         return self._frame
@@ -172,22 +259,33 @@ class Simulator:
     def _loads_with_effects(
         self, state: RigidBodyState, speeds: np.ndarray, time_s: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        forces, points, torque = rotor_loads(self._params, speeds)
-        extra_force = np.zeros(3)
-        extra_torque = np.zeros(3)
-        for effect in self._effects:
-            f, t = effect.loads(state, speeds, time_s)
-            extra_force += f
-            extra_torque += t
-        return np.vstack((forces, extra_force)), np.vstack((points, np.zeros(3))), torque + extra_torque
+        return loads_with_effects(self._params, self._effects, state, speeds, time_s)
 
     def step(self, command: np.ndarray | Sequence[float]) -> SensorFrame:
         """Hold `command` ((n,) rotor speeds, rad/s) for one sensor period; return the new frame."""
-        cmd = np.asarray(command, dtype=float)
+        cmd = self._motors.check_command(command)  # once for the whole period; raises before any physics
+        if self._step_lists is None:
+            return self._step_states(cmd)
+        advance, loads, points, step_lists = self._motors.advance, self._list_loads, self._points, self._step_lists
+        steps: list[RawState] = []
+        for _ in range(self._substeps):
+            speeds = advance(cmd)
+            forces, torque = loads(speeds)
+            steps.append(step_lists(forces, points, torque))
+        period = PeriodReadings(self._velocity, steps, self._dt, self._gravity)
+        if not period.finite:
+            raise SimError(f"physics diverged at t = {self._time_ns} ns: state is not finite")
+        self._time_ns += self._substeps * self._physics_period_ns
+        self._state, self._frame = period.frame(self._imu, self._time_ns, speeds)
+        self._velocity = steps[-1][2]
+        return self._frame
+
+    def _step_states(self, cmd: list[float]) -> SensorFrame:
+        """step() through the PhysicsBackend protocol alone, with a RigidBodyState per physics step."""
         backend, motors, loads = self._backend, self._motors, self._loads
         states = [self._state]
         for i in range(self._substeps):
-            speeds = motors.step(cmd)  # validates shape and finiteness; raises before any physics
+            speeds = np.array(motors.advance(cmd))
             time_s = (self._time_ns + i * self._physics_period_ns) / NS_PER_S
             forces, points, torque = loads(states[-1], speeds, time_s)
             backend.step(forces, points, torque)
