@@ -69,8 +69,10 @@ def test_lockstep_waited_for_every_vehicle_at_every_step(swarm: Swarm) -> None:
     for ns, flight in swarm.flights.items():
         np.testing.assert_allclose(flight.odom.t, step, atol=1e-12, err_msg=ns)
         assert flight.command is not None
-        # One answer per step, stamped with the step it answers; the last step needs none.
-        np.testing.assert_allclose(flight.command.t, step[:-1], atol=1e-12, err_msg=ns)
+        # One answer per step, stamped with the step it answers (the last one, 2 s, the world
+        # no longer needs, but the controller answers it before it is stopped).
+        assert len(flight.command.t) in (STEPS, STEPS + 1), ns
+        np.testing.assert_allclose(flight.command.t, step[: len(flight.command.t)], atol=1e-12, err_msg=ns)
 
 
 def test_each_vehicle_started_in_its_place_and_followed_its_own_altitude(swarm: Swarm) -> None:
@@ -102,10 +104,10 @@ def test_no_command_went_to_the_other_vehicle(swarm: Swarm) -> None:
     for ns, other in (("quad0", "quad1"), ("quad1", "quad0")):
         measured, own, theirs = speeds[ns], commands[ns], commands[other]
         assert measured is not None and own is not None and theirs is not None
-        start = measured.speeds[0]
-        np.testing.assert_allclose(replay(own.speeds, start), measured.speeds[1:], rtol=1e-12, err_msg=ns)
+        start, after = measured.speeds[0], measured.speeds[1:]  # after[k]: held at the command of step k
+        np.testing.assert_allclose(replay(own.speeds[:STEPS], start), after, rtol=1e-12, err_msg=ns)
         # The vehicles fly different climbs, so the other's commands give other speeds.
-        assert np.abs(replay(theirs.speeds, start) - measured.speeds[1:]).max() > 5.0
+        assert np.abs(replay(theirs.speeds[:STEPS], start) - after).max() > 5.0
 
 
 def test_composed_gives_the_same_messages_for_every_vehicle(swarm: Swarm, tmp_path: Path) -> None:

@@ -76,7 +76,8 @@ def test_a_command_reaches_only_its_own_vehicle(swarm: SimNode) -> None:
     for _ in range(100):
         swarm.fleet.step([link.command for link in swarm.links])
     heights = [s.position[2] for s in swarm.fleet.states]
-    assert heights[1] > heights[0] + 0.1  # vehicle 1 climbs
+    # 15 % more thrust: about 1.5 m/s^2 up, 3 cm in 0.2 s less the motor lag.
+    assert heights[1] - heights[0] == pytest.approx(0.03, abs=0.008)
     assert heights[0] == pytest.approx(heights[2], abs=1e-9)  # the others are alike
 
 

@@ -369,6 +369,7 @@ def _plot(out: Path, args: argparse.Namespace) -> None:
 
     for ns in vehicle_namespaces(args.vehicles):
         data = read_flight(out / "bag", ns)
+        (out / ns).mkdir(exist_ok=True)
         for path in write_figures(data, out / ns, progress=lambda line: _say(line, args)):
             print(f"figure: {path}", flush=True)
 
