@@ -129,6 +129,19 @@ def test_rotor_loads_as_lists_equal_the_arrays(params: VehicleParams) -> None:
         assert list_torque == torque.tolist()
 
 
+def test_advance_loads_equals_advance_then_loads(params: VehicleParams) -> None:
+    a = MotorModel(params, dt=1e-3, initial_speed=params.hover_speed)
+    b = MotorModel(params, dt=1e-3, initial_speed=params.hover_speed)
+    loads = RotorLoads(params)
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        cmd = a.clamp(rng.uniform(0.0, 1.2 * params.max_speed, 4).tolist())
+        speeds, forces, torque = a.advance_loads(cmd, loads)
+        expected = b.advance(cmd)
+        assert speeds == expected and (forces, torque) == loads(expected)
+    assert a.speeds.tobytes() == b.speeds.tobytes()
+
+
 def test_clamp_is_np_clip_even_for_signed_zeros(params: VehicleParams) -> None:
     motors = MotorModel(params, dt=1e-3, initial_speed=params.hover_speed)
     lo, hi = params.min_speed, params.max_speed

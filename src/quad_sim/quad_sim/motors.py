@@ -88,6 +88,30 @@ class MotorModel:
         self._w = w = [wi + (ci - wi) * (up if ci > wi else down) for wi, ci in zip(self._w, command, strict=True)]
         return w
 
+    def advance_loads(
+        self, command: list[float], loads: RotorLoads
+    ) -> tuple[list[float], list[list[float]], list[float]]:
+        """advance(command), then loads(speeds), in one pass over the rotors: (speeds, forces, torque).
+
+        The simulators call this once per rotor set and physics step; the same numbers as the two
+        calls, for the cost of one.
+        """
+        if not loads.plain_sum:
+            w = self.advance(command)
+            forces, torque = loads(w)
+            return w, forces, torque
+        up, down = self._alpha_up, self._alpha_down
+        cT, cQ = loads.thrust_coefficient, loads.torque_coefficient
+        w, forces, tz = [], [], 0.0
+        for wi, ci, s in zip(self._w, command, loads.signs, strict=True):
+            wi += (ci - wi) * (up if ci > wi else down)
+            w.append(wi)
+            x = wi * wi
+            forces.append([0.0, 0.0, cT * x])
+            tz += s * (cQ * x)
+        self._w = w
+        return w, forces, [0.0, 0.0, tz]
+
     def step(self, command: np.ndarray | Sequence[float]) -> np.ndarray:
         """Advance one dt towards `command` ((n,) rad/s, clamped to the limits); return the new speeds."""
         return np.array(self.advance(self.check_command(command)))
@@ -125,24 +149,25 @@ class RotorLoads:
     """
 
     def __init__(self, params: VehicleParams) -> None:
-        self._cT = params.thrust_coefficient
-        self._cQ = params.torque_coefficient
+        self.thrust_coefficient = params.thrust_coefficient
+        self.torque_coefficient = params.torque_coefficient
         self._signs = params.reaction_signs
-        self._sign_list: list[float] = self._signs.tolist()
+        self.signs: list[float] = self._signs.tolist()
         # Anything else (|sign| != 1, or a vector long enough for ddot's blocked kernel) is left to np.dot.
-        self._plain_sum = len(self._sign_list) < 16 and all(s in (1.0, -1.0) for s in self._sign_list)
+        self.plain_sum = len(self.signs) < 16 and all(s in (1.0, -1.0) for s in self.signs)
+        """Whether the reaction torque is a plain float sum (see the class docstring)."""
         self.points: list[list[float]] = params.rotor_positions.tolist()
         """(n,) body-frame points of the thrusts, m: the same for every step."""
 
     def __call__(self, speeds: list[float]) -> tuple[list[list[float]], list[float]]:
         """(forces (n,) [0, 0, thrust] N, torque [0, 0, reaction] N m), body frame, at self.points."""
-        cT, cQ = self._cT, self._cQ
-        if not self._plain_sum:
+        cT, cQ = self.thrust_coefficient, self.torque_coefficient
+        if not self.plain_sum:
             w2 = [w * w for w in speeds]
             return [[0.0, 0.0, cT * x] for x in w2], [0.0, 0.0, float(np.dot(self._signs, cQ * np.array(w2)))]
         forces = []
         tz = 0.0
-        for s, w in zip(self._sign_list, speeds, strict=True):
+        for s, w in zip(self.signs, speeds, strict=True):
             x = w * w
             forces.append([0.0, 0.0, cT * x])
             tz += s * (cQ * x)

@@ -232,16 +232,17 @@ class MultiSimulator:
         """Hold each vehicle's command ((rotors,) rad/s) for one sensor period; return the new frames."""
         cmds = self._commands(commands)
         world, loads, points = self._world, self._list_loads, self._points
-        advances = [m.advance for m in self._motors]
+        advances = [m.advance_loads for m in self._motors]
         histories: list[list[RawState]] = [[] for _ in range(self._n)]
         speeds: list[list[float]] = []
         effects = self._effects
         for j in range(self._substeps):
-            speeds = [advance(c) for advance, c in zip(advances, cmds, strict=True)]
+            speeds = []
             step_loads: list[ListLoads] = []
-            for i, w in enumerate(speeds):
+            for i, (advance, c) in enumerate(zip(advances, cmds, strict=True)):
+                w, forces, torque = advance(c, loads)
+                speeds.append(w)
                 if not effects[i]:
-                    forces, torque = loads(w)
                     step_loads.append((forces, points, torque))
                     continue
                 # As Simulator with effects: the state at the start of the step, through the public

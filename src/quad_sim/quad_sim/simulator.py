@@ -266,11 +266,11 @@ class Simulator:
         cmd = self._motors.check_command(command)  # once for the whole period; raises before any physics
         if self._step_lists is None:
             return self._step_states(cmd)
-        advance, loads, points, step_lists = self._motors.advance, self._list_loads, self._points, self._step_lists
+        advance, loads, points = self._motors.advance_loads, self._list_loads, self._points
+        step_lists = self._step_lists
         steps: list[RawState] = []
         for _ in range(self._substeps):
-            speeds = advance(cmd)
-            forces, torque = loads(speeds)
+            speeds, forces, torque = advance(cmd, loads)
             steps.append(step_lists(forces, points, torque))
         period = PeriodReadings(self._velocity, steps, self._dt, self._gravity)
         if not period.finite:
