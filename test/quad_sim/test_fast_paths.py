@@ -10,6 +10,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from framesupport import frame_arrays
 
 from quad_msgs_bridge.paths import default_vehicle
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
@@ -20,7 +21,7 @@ from quad_sim.pybullet_backend import PyBulletBackend
 from quad_sim.sensor_config import load_sensors
 from quad_sim.sensors import Imu, ideal_imu
 from quad_sim.simulator import Simulator
-from quad_sim.state import ImuSample, RigidBodyState, SensorFrame, quat_from_euler
+from quad_sim.state import ImuSample, RigidBodyState, quat_from_euler
 
 
 @pytest.fixture(scope="module")
@@ -59,18 +60,6 @@ def sims(params: VehicleParams) -> Iterator[list[Simulator]]:
         sim.close()
 
 
-def _arrays(f: SensorFrame) -> list[np.ndarray]:
-    return [
-        f.imu.linear_acceleration,
-        f.imu.angular_velocity,
-        f.odometry.position,
-        f.odometry.orientation,
-        f.odometry.linear_velocity,
-        f.odometry.angular_velocity,
-        f.motor_speeds,
-    ]
-
-
 def _same_state(a: RigidBodyState, b: RigidBodyState) -> bool:
     pairs = [
         (a.position, b.position),
@@ -100,7 +89,7 @@ def test_simulator_on_step_lists_equals_the_protocol_path(
         cmd = params.hover_speed * (1.05 + 0.05 * np.sin(0.02 * k * 500.0 / sensor_rate + phases))
         a, b = fast.step(cmd), plain.step(cmd)
         assert a.stamp_ns == b.stamp_ns
-        assert all(x.tobytes() == y.tobytes() for x, y in zip(_arrays(a), _arrays(b), strict=True)), k
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(frame_arrays(a), frame_arrays(b), strict=True)), k
         assert _same_state(fast.state, plain.state), k
     assert fast.state.position[2] > 0.1 and np.abs(fast.state.orientation[:3]).max() > 1e-3
 
@@ -109,7 +98,7 @@ def test_records_are_read_only(params: VehicleParams, sims: list[Simulator]) -> 
     sim = Simulator(params, backend=PyBulletBackend(params, dt=1e-3), initial_position=(0.0, 0.0, 1.0))
     sims.append(sim)
     frame = sim.step(np.full(4, params.hover_speed))
-    for arr in [*_arrays(frame), sim.state.position, sim.state.orientation, sim.state.linear_velocity]:
+    for arr in [*frame_arrays(frame), sim.state.position, sim.state.orientation, sim.state.linear_velocity]:
         assert arr.dtype == np.float64 and not arr.flags.writeable
         with pytest.raises(ValueError, match="read-only"):
             arr[0] = 1.0

@@ -4,6 +4,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from framesupport import frame_arrays
 
 from quad_msgs_bridge.paths import default_vehicle
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
@@ -31,20 +32,8 @@ def made() -> Iterator[list[MultiSimulator | Simulator]]:
         sim.close()
 
 
-def _frame_arrays(f: SensorFrame) -> list[np.ndarray]:
-    return [
-        f.imu.linear_acceleration,
-        f.imu.angular_velocity,
-        f.odometry.position,
-        f.odometry.orientation,
-        f.odometry.linear_velocity,
-        f.odometry.angular_velocity,
-        f.motor_speeds,
-    ]
-
-
 def _frames_equal(a: SensorFrame, b: SensorFrame) -> bool:
-    arrays = zip(_frame_arrays(a), _frame_arrays(b), strict=True)
+    arrays = zip(frame_arrays(a), frame_arrays(b), strict=True)
     return a.stamp_ns == b.stamp_ns and all(np.array_equal(x, y) for x, y in arrays)
 
 
