@@ -159,8 +159,10 @@ def _targets(report: dict[str, Any], target: Any) -> list[Any]:
             physics.get("median"),
             50_000.0,
             "steps/s",
-            "per physics step the motor model, the rotor loads and the PyBullet calls are separate small numpy and "
-            "pybullet calls from Python; batching the loads or stepping several physics steps per call would help",
+            "about 20 us per physics step, of which PyBullet takes about 5 (its calls and stepSimulation); most of "
+            "the rest builds the frame: the IMU average and noise and the read-only state records, about 15 us per "
+            "sensor period. Keeping numpy's bits rules out pure-float rewrites of the rotations (numpy's BLAS uses "
+            "fused multiply-adds); a compiled step would close it",
         ),
         target(
             "rate kept with the recorder on (multi-process)",
@@ -174,8 +176,9 @@ def _targets(report: dict[str, Any], target: Any) -> list[Any]:
             _swarm_median(report, 16),
             1.0,
             "x real time",
-            "every vehicle adds its own chain of messages to the one thread (see the per-step split, which grows "
-            "with the vehicles), and the physics alone of 16 vehicles is near 1x already (the physics table)",
+            "the physics of 16 vehicles runs about 2x real time alone (the physics table), but every vehicle adds "
+            "its own chain to the one thread: per step 16 x 3 sim messages, 16 setpoints, 16 estimates, 16 commands "
+            "and a /clock read by every node's time source, each a DDS round trip (see the per-step split)",
         ),
     ]
 
