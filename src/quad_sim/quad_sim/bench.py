@@ -25,11 +25,12 @@ import numpy as np
 from quad_msgs_bridge.paths import default_vehicle
 from quad_msgs_bridge.vehicle import load_vehicle
 
-from .backend import BackendKind, make_backend
 from .imu_noise import ImuNoise
+from .motors import rotor_loads
+from .pybullet_backend import PyBulletBackend
 from .sensor_config import load_sensors
-from .sensors import IdealNoise, NoiseModel
-from .simulator import Simulator
+from .sensors import IdealNoise, Imu, NoiseModel
+from .simulator import PeriodReadings, Simulator
 
 QUADSIM = str(Path(sys.executable).with_name("quadsim"))
 PER_STEP = re.compile(r"per step: physics (\d+) us, publish (\d+) us, wait (\d+) us")
@@ -66,24 +67,65 @@ def _rate(step: Callable[[], object], *, seconds: float, per_call: int) -> float
     return n * per_call / elapsed
 
 
-def simulator_steps_per_second(*, noise: str = "ideal", seconds: float = 1.0) -> float:
-    """Physics steps per second of the world with the motor model and the IMU, no ROS (1 kHz / 500 Hz)."""
+def _noise_model(noise: str) -> NoiseModel:
+    return IdealNoise() if noise == "ideal" else ImuNoise(load_sensors(noise).imu, np.random.default_rng(0))
+
+
+def _hovering(noise: str) -> tuple[Simulator, PyBulletBackend]:
     params = load_vehicle(default_vehicle())
-    model: NoiseModel = IdealNoise()
-    if noise != "ideal":
-        model = ImuNoise(load_sensors(noise).imu, np.random.default_rng(0))
+    backend = PyBulletBackend(params, dt=1e-3)
     sim = Simulator(
         params,
-        backend=make_backend(BackendKind.PYBULLET, params, dt=1e-3),
+        backend=backend,
         initial_position=(0.0, 0.0, 1.0),
         initial_rotor_speed=params.hover_speed,
-        noise=model,
+        noise=_noise_model(noise),
     )
-    hover = np.full(4, params.hover_speed)
+    return sim, backend
+
+
+def simulator_steps_per_second(*, noise: str = "ideal", seconds: float = 1.0) -> float:
+    """Physics steps per second of the world with the motor model and the IMU, no ROS (1 kHz / 500 Hz)."""
+    sim, _ = _hovering(noise)
+    hover = np.full(4, sim.params.hover_speed)
     try:
         return _rate(lambda: sim.step(hover), seconds=seconds, per_call=sim.substeps)
     finally:
         sim.close()
+
+
+def period_split_us(*, noise: str = "adis16448", periods: int = 3000) -> dict[str, float]:
+    """Where one Simulator.step (a sensor period: two physics steps) spends its time, us.
+
+    step: the whole call. engine: the same Bullet calls alone (loads in, state out) with
+    hover loads. sensors: the IMU average and noise and the state and frame records, made
+    from the engine's readings as Simulator makes them. The rest of step is the motor
+    model, the loads and the loop.
+    """
+    sim, backend = _hovering(noise)
+    params = sim.params
+    clock = time.perf_counter
+    try:
+        hover = [params.hover_speed] * len(params.rotors)
+        sim.step(hover)
+        start = clock()
+        for _ in range(periods):
+            sim.step(hover)
+        step = (clock() - start) / periods
+        forces, points, torque = (a.tolist() for a in rotor_loads(params, np.array(hover)))
+        start = clock()
+        for _ in range(periods):
+            readings = [backend.step_lists(forces, points, torque) for _ in range(sim.substeps)]
+        engine = (clock() - start) / periods
+        imu = Imu(params.gravity, _noise_model(noise))
+        velocity = readings[0][2]
+        start = clock()
+        for k in range(periods):
+            PeriodReadings(velocity, readings, sim.physics_dt, params.gravity).frame(imu, k, hover)
+        sensors = (clock() - start) / periods
+    finally:
+        sim.close()
+    return {"step": step * 1e6, "engine": engine * 1e6, "sensors": sensors * 1e6}
 
 
 def vehicles_steps_per_second(n: int, *, seconds: float = 1.0) -> float:

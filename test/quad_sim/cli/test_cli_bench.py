@@ -68,6 +68,7 @@ def fake_report() -> dict[str, object]:
             }
             for m in bench.MODES
         },
+        "period_split_us": {"step": stat, "engine": stat, "sensors": stat},
         "swarm_duration": 2.0,
         "swarm": {"1": {"real_time_factor": stat}, "4": {"real_time_factor": stat}},  # 16 not measured
     }
@@ -88,6 +89,7 @@ def test_the_report_says_which_targets_are_missed_and_why() -> None:
     assert "| rate kept with the recorder on (multi-process) | 1.00 | >= 0.75 of recorder off | yes |  |" in text
     assert "| 16 vehicles, composed lockstep, recorder on | not measured | >= 1 x real time | - |" in text
     assert "recorder on, 2 s of sim time" in text
+    assert "| the sensors: IMU average and noise, state and frame records | 2.0 (1.5 - 2.5) |" in text
     assert "| 4 | 2.00 (1.50 - 2.50) | - | - | - / - / - |" in text
     assert "gym-pybullet-drones" in text
 
@@ -100,3 +102,9 @@ def test_physics_only_run_writes_both_files(tmp_path: Path) -> None:
     text = (tmp_path / "benchmarks.md").read_text()
     assert "| bare PyBullet stepSimulation |" in text and text.count("(not run: --skip-graph)") == 2
     assert (tmp_path / "benchmarks.json").read_text().startswith("{")
+
+
+def test_the_period_split_has_its_three_parts() -> None:
+    split = core.period_split_us(periods=20)
+    assert set(split) == {"step", "engine", "sensors"}
+    assert all(v > 0.0 for v in split.values())

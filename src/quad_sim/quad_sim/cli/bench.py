@@ -81,6 +81,10 @@ def bench(args: argparse.Namespace) -> int:
         physics[name] = asdict(core.Stat.of([float(v) for v in values if v is not None]))
         say(f"physics: {name}: {core.Stat.of([float(v) for v in values if v is not None]).text(0)} steps/s")
     report["physics_steps_per_second"] = physics
+    splits = [core.period_split_us() for _ in range(args.repeats)]
+    report["period_split_us"] = {k: asdict(core.Stat.of([x[k] for x in splits])) for k in splits[0]}
+    medians = {k: round(v["median"], 1) for k, v in report["period_split_us"].items()}
+    say(f"physics: one sensor period, us: {medians}")
 
     graph: dict[str, Any] = {}
     if not args.skip_graph:
@@ -201,6 +205,19 @@ def render_markdown(report: dict[str, Any]) -> str:
     ]
     for name, value in report["physics_steps_per_second"].items():
         lines.append(f"| {name} | {_fmt(value, 0) if value else 'not installed'} |")
+    split = report.get("period_split_us")
+    if split:
+        lines += [
+            "",
+            "One `Simulator.step` (a sensor period: two physics steps, ADIS16448 IMU), us:",
+            "",
+            "| part | us per sensor period |",
+            "|---|---|",
+            f"| the whole step | {_fmt(split['step'], 1)} |",
+            f"| the engine: Bullet's calls, loads in and state out | {_fmt(split['engine'], 1)} |",
+            f"| the sensors: IMU average and noise, state and frame records | {_fmt(split['sensors'], 1)} |",
+            "| the rest: motor model, rotor loads, loop | the difference |",
+        ]
     lines += [
         "",
         f"## The paper's test over the ROS 2 graph, lockstep, {report['duration']:g} s of sim time",
