@@ -9,6 +9,7 @@ import contextlib
 import io
 import os
 import subprocess
+import typing
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -138,7 +139,10 @@ def check_values(ns: argparse.Namespace, leaf: argparse.ArgumentParser) -> None:
         for v in values:
             if action.const is not None and v == action.const:
                 continue
-            if action.type is float or getattr(action.type, "__name__", "").startswith("_"):
+            if getattr(action.type, "__name__", "").startswith("_"):  # our checks: what they say they return
+                returns = typing.get_type_hints(action.type)["return"]
+                assert isinstance(v, returns) and not isinstance(v, bool), (action.dest, v)
+            elif action.type is float:
                 assert isinstance(v, float), (action.dest, v)
             elif action.type is int:
                 assert isinstance(v, int) and not isinstance(v, bool), (action.dest, v)
@@ -204,8 +208,13 @@ def valid_argv(draw: st.DrawFn, path: tuple[str, ...], leaf: argparse.ArgumentPa
             words = [draw(st.sampled_from(sorted(action.choices)))]
         elif action.type is int:
             words = [str(draw(st.integers(0, 10**6)))]
-        elif action.type is float or action.type not in (None, Path):  # float or a positive-float check
-            words = [repr(draw(st.floats(1e-3, 1e6)))]
+        elif action.type is float or action.type not in (None, Path):  # float or a number check
+            word = repr(draw(st.floats(1e-3, 1e6)))
+            try:
+                action.type(word)
+            except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles)
+                word = str(draw(st.integers(1, 10**6)))
+            words = [word]
         else:
             words = draw(st.lists(WORD, min_size=1, max_size=3)) if action.nargs in ("+", "*") else [draw(WORD)]
         converted = [action.type(w) if action.type else w for w in words]
