@@ -163,10 +163,9 @@ def _targets(report: dict[str, Any], target: Any) -> list[Any]:
             physics.get("median"),
             50_000.0,
             "steps/s",
-            "about 20 us per physics step, of which PyBullet takes about 5 (its calls and stepSimulation); most of "
-            "the rest builds the frame: the IMU average and noise and the read-only state records, about 15 us per "
-            "sensor period. Keeping numpy's bits rules out pure-float rewrites of the rotations (numpy's BLAS uses "
-            "fused multiply-adds); a compiled step would close it",
+            "the sensors (IMU average and noise, state and frame records) cost more than Bullet's calls (see the "
+            "split of one step); keeping numpy's bits rules out pure-float rewrites of the rotations (numpy's BLAS "
+            "uses fused multiply-adds), so a compiled step would close it",
         ),
         target(
             "rate kept with the recorder on (multi-process)",
