@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from quad_sim.cli.diagnose import find_stall
+from quad_sim.cli.diagnose import find_stall, unseen_answer
 
 SIM = 2_000_000_000
 
@@ -43,4 +43,15 @@ def test_a_vehicle_of_a_swarm_is_named_with_its_namespace() -> None:
     assert stall.describe() == (
         "quad1/pid_node stopped answering: it published quad1/command/motor_speed up to 1.998 s, "
         "the simulator waited at 2.000 s"
+    )
+
+
+def test_an_answer_the_listener_saw_but_the_simulator_did_not_names_the_last_stage() -> None:
+    newest = stamps(SIM, SIM, SIM)
+    assert find_stall(newest, SIM) is None  # as the listener saw it, nobody is behind
+    stall = unseen_answer(newest, SIM)
+    assert stall.stage.node == "pid_node"
+    assert stall.describe() == (
+        "pid_node stopped answering: it published command/motor_speed up to 2.000 s, the simulator waited at "
+        "2.000 s (a listener received that answer but the simulator did not: the node stopped while sending it)"
     )

@@ -35,14 +35,16 @@ class Stall:
     last_ns: int | None  # newest stamp it published; None: nothing at all
     sim_ns: int
     namespace: str = ""  # the vehicle's, with several vehicles in the world
+    note: str = ""  # what else the user should know
 
     def describe(self, node: str | None = None) -> str:
         prefix = f"{self.namespace}/" if self.namespace else ""
         who = node or prefix + self.stage.node
         last = "nothing" if self.last_ns is None else f"up to {self.last_ns / 1e9:.3f} s"
+        note = f" ({self.note})" if self.note else ""
         return (
             f"{who} stopped answering: it published {prefix}{self.stage.topic} {last}, "
-            f"the simulator waited at {self.sim_ns / 1e9:.3f} s"
+            f"the simulator waited at {self.sim_ns / 1e9:.3f} s{note}"
         )
 
 
@@ -64,3 +66,17 @@ def find_stall(
         if stage.topic in behind and not (set(stage.inputs) & behind):
             return Stall(stage, newest.get(stage.topic), sim_ns, namespace)
     return None
+
+
+def unseen_answer(
+    newest: Mapping[str, int | None], sim_ns: int, chain: Sequence[Stage] = CHAIN, *, namespace: str = ""
+) -> Stall:
+    """The stall when the simulator timed out although every stage is current as a listener saw it.
+
+    A reliable publish writes to its readers one after the other, so a node stopped in the
+    middle of one (measured: a SIGSTOP) has delivered its answer to some readers and not
+    to the simulator. The last stage, whose answer the simulator waits for, is the one.
+    """
+    last = chain[-1]
+    note = "a listener received that answer but the simulator did not: the node stopped while sending it"
+    return Stall(last, newest.get(last.topic), sim_ns, namespace, note)

@@ -39,7 +39,7 @@ from ..sim_settings import TimeoutPolicy
 from ..sim_vehicle import vehicle_namespaces
 from .bag.recorder import Recorder
 from .composed import ComposedGraph, write_params_file
-from .diagnose import Stall, find_stall
+from .diagnose import Stall, find_stall, unseen_answer
 from .errors import CliError
 from .graph import Graph, NodeSpec
 from .interrupt import CtrlC
@@ -427,7 +427,7 @@ def _peak_memory(graph: Graph | None) -> dict[str, float]:
 def _sim_ended(code: int, monitor: Monitor, outcome: Outcome) -> None:
     """Raise the CliError that says how the simulator ended its run (nothing for a clean end)."""
     if code == EXIT_LOCKSTEP_TIMEOUT:
-        stall = outcome.stall or _find_stall(monitor, None)
+        stall = outcome.stall or _find_stall(monitor, None, unseen=True)
         what = stall.describe() if stall else "the simulator timed out waiting"
         raise CliError(f"{what}; the simulator stopped the run (on_timeout=stop)", code, status="controller_timeout")
     if code == EXIT_VEHICLE_EVENT:
@@ -475,13 +475,15 @@ def _report_events(monitor: Monitor, args: argparse.Namespace, outcome: Outcome)
     for event in monitor.events[outcome.reported :]:
         _say(f"\nevent at {event.stamp_ns / 1e9:.3f} s: {event.name}: {event.message}", args, force=True)
         if event.name == contract.EVENT_CONTROLLER_TIMEOUT and outcome.stall is None:
-            outcome.stall = _find_stall(monitor, event.stamp_ns, event.values.get("vehicle", ""))
+            # The simulator did time out: a stall is reported even when the listener saw every answer.
+            outcome.stall = _find_stall(monitor, event.stamp_ns, event.values.get("vehicle", ""), unseen=True)
             if outcome.stall is not None:
                 _say(f"  {outcome.stall.describe()}", args, force=True)
     outcome.reported = len(monitor.events)
 
 
-def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "") -> Stall | None:
+def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "", *, unseen: bool = False) -> Stall | None:
+    """Who stalled at sim_ns (default: the newest /clock); with ``unseen``, never None once a clock was seen."""
     records = monitor.records
     record = records.get(namespace, monitor.record)
     if sim_ns is None:
@@ -494,7 +496,9 @@ def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "") -> St
         contract.MOTOR_COMMAND.name: record.command.stamps,
     }
     newest_stamps = {topic: (stamps[-1] if stamps else None) for topic, stamps in newest.items()}
-    return find_stall(newest_stamps, sim_ns, namespace=namespace if namespace in records else "")
+    ns = namespace if namespace in records else ""
+    stall = find_stall(newest_stamps, sim_ns, namespace=ns)
+    return unseen_answer(newest_stamps, sim_ns, namespace=ns) if stall is None and unseen else stall
 
 
 def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1.0) -> None:
