@@ -147,16 +147,6 @@ def summary(f: Flight) -> dict[str, float]:
 
 
 @pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
-
-
-@pytest.fixture(scope="module")
-def gains() -> ControllerGains:
-    return load_gains(default_gains_path())
-
-
-@pytest.fixture(scope="module")
 def paper_flight(params: VehicleParams, gains: ControllerGains) -> Flight:
     return fly(load_scenario(scenario_path("paper")), params, gains)
 

@@ -6,21 +6,10 @@ import pytest
 
 from quad_controller.controller import AltitudeAttitudeController, ControllerInput, Setpoint
 from quad_controller.errors import ControllerError
-from quad_controller.gains import ControllerGains, default_gains_path, load_gains
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_controller.gains import ControllerGains
+from quad_msgs_bridge.vehicle import VehicleParams
 
 DT = 0.002
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
-
-
-@pytest.fixture(scope="module")
-def gains() -> ControllerGains:
-    return load_gains(default_gains_path())
 
 
 def state(**kw: float) -> ControllerInput:

@@ -5,13 +5,7 @@ import pytest
 
 from quad_controller.errors import ControllerError
 from quad_controller.mixer import Mixer
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
+from quad_msgs_bridge.vehicle import VehicleParams
 
 
 @pytest.fixture(scope="module")

@@ -7,15 +7,9 @@ import yaml
 from quad_controller.errors import ControllerError
 from quad_controller.scenario import load_scenario, scenario_path
 from quad_msgs_bridge.errors import ConfigError
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 
 DEG = math.pi / 180.0
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture()

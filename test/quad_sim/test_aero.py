@@ -10,8 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.aero import (
     BodyDrag,
     Effect,
@@ -32,11 +31,6 @@ from quad_sim.state import RigidBodyState, quat_from_euler
 K_DRAG = 8.06428e-5  # RotorS Hummingbird
 K_ROLL = 1.0e-6
 QUAD = (5.0e-3, 7.0e-3, 1.0e-2)  # different per axis, so a swapped axis shows
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def moving(

@@ -13,8 +13,8 @@ import pytest
 import yaml
 
 from quad_msgs_bridge.errors import ConfigError
-from quad_msgs_bridge.paths import default_vehicle, resolve
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.aero import BodyDrag, EffectKind, GroundEffect, RotorDrag, RotorInertia
 from quad_sim.aero_config import (
     ROTORS_HUMMINGBIRD_ROTOR_INERTIA,
@@ -28,11 +28,6 @@ from quad_sim.aero_config import (
 from quad_sim.errors import SimConfigError
 
 OUTDOOR = yaml.safe_load(resolve("aero", "outdoor").read_text(encoding="utf-8"))
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def write(tmp_path: Path, data: Any) -> Path:

@@ -7,16 +7,10 @@ with the continuous solution (which is first order in dt; checked below too).
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.simulator import Simulator
 from quad_sim.state import RigidBodyState
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def _scenario(params: VehicleParams, kind: BackendKind, rate: float) -> RigidBodyState:

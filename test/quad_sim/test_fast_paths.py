@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 from framesupport import frame_arrays
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import PhysicsBackend
 from quad_sim.imu_noise import ImuNoise
 from quad_sim.motors import MotorModel, RotorLoads, rotor_loads
@@ -22,11 +21,6 @@ from quad_sim.sensor_config import load_sensors
 from quad_sim.sensors import Imu, ideal_imu
 from quad_sim.simulator import Simulator
 from quad_sim.state import ImuSample, RigidBodyState, quat_from_euler
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 class ProtocolOnly:

@@ -14,24 +14,14 @@ import math
 import numpy as np
 import pytest
 
-from quad_controller.gains import ControllerGains, default_gains_path, load_gains
+from quad_controller.gains import ControllerGains
 from quad_controller.scenario import Scenario, load_scenario
-from quad_msgs_bridge.paths import default_vehicle, resolve
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim import filter_check as fc
 from quad_sim.sensor_config import load_sensors
 
 ADIS = load_sensors("adis16448").imu
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
-
-
-@pytest.fixture(scope="module")
-def gains() -> ControllerGains:
-    return load_gains(default_gains_path())
 
 
 @pytest.fixture(scope="module")

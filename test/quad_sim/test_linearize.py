@@ -5,20 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_controller.gains import ControllerGains, default_gains_path, load_gains
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_controller.gains import ControllerGains
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.linearize import ClosedLoop, Loop, closed_loop_poles, paper_predictions, second_order
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
-
-
-@pytest.fixture(scope="module")
-def gains() -> ControllerGains:
-    return load_gains(default_gains_path())
 
 
 def test_hover_is_an_equilibrium_and_the_loops_decouple(params: VehicleParams, gains: ControllerGains) -> None:

@@ -5,15 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.motors import MotorModel, rotor_loads
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def _steps_for(tau: float, dt: float) -> int:

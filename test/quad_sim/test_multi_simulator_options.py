@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 from framesupport import frame_arrays
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.aero import BodyDrag, StillAir
 from quad_sim.aero_config import load_effects
 from quad_sim.backend import BackendKind, make_backend
@@ -17,11 +16,6 @@ from quad_sim.multi_simulator import MultiSimulator
 from quad_sim.sensors import WhiteNoise
 from quad_sim.simulator import Simulator
 from quad_sim.state import SensorFrame
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture

@@ -8,8 +8,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.formation import Formation, formation_positions
@@ -21,11 +20,6 @@ from quad_sim.simulator import Simulator
 from quad_sim.state import RigidBodyState, SensorFrame
 
 MultiFactory = Callable[..., MultiSimulator]
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture

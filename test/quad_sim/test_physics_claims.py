@@ -16,8 +16,8 @@ import pytest
 
 from quad_controller.controller import AltitudeAttitudeController, ControllerInput, Setpoint
 from quad_controller.gains import load_gains
-from quad_msgs_bridge.paths import default_vehicle, resolve
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.aero import BodyDrag, RotorDrag
 from quad_sim.aero_config import load_aero, make_effects
 from quad_sim.backend import BackendKind, make_backend
@@ -28,11 +28,6 @@ from quad_sim.simulator import Simulator
 from quad_sim.state import RigidBodyState, quat_from_euler
 
 ASYMMETRIC = (4.0e-3, 5.6e-3, 8.1e-3)  # kg m^2: three distinct moments (the Hummingbird has Ixx = Iyy)
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def spin_start() -> RigidBodyState:

@@ -11,8 +11,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import BackendKind, PhysicsBackend, make_backend
 from quad_sim.errors import SimConfigError
 from quad_sim.motors import rotor_loads
@@ -21,11 +20,6 @@ from quad_sim.state import RigidBodyState, quat_from_euler, rotation_matrix
 
 DT = 1e-3
 HIGH = (0.0, 0.0, 10.0)
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture(params=[BackendKind.PYBULLET, BackendKind.REFERENCE], ids=lambda k: k.value)

@@ -6,15 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.reference_model import ModelState, ReferenceModel, euler_angles, mixing_matrix
 from quad_sim.state import RigidBodyState, quat_from_euler
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def _run(model: ReferenceModel, cmd: np.ndarray, steps: int) -> RigidBodyState:

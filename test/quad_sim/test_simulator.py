@@ -6,19 +6,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.sensors import WhiteNoise
 from quad_sim.simulator import Simulator
 
 SimFactory = Callable[..., Simulator]
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture

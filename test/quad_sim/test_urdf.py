@@ -7,14 +7,8 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.urdf import vehicle_urdf, write_urdf
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def test_urdf_content(params: VehicleParams) -> None:

@@ -5,17 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.errors import SimConfigError
 from quad_sim.reference_model import ReferenceModel
 from quad_sim.state import quat_from_euler
 from quad_sim.validation import Case, Drive, attitude_difference, case_names, default_cases, run_case, select_cases
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 def _case(params: VehicleParams, name: str) -> Case:

@@ -11,8 +11,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from quad_msgs_bridge.paths import default_vehicle
-from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle
+from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.backend import BackendKind, make_backend
 from quad_sim.errors import SimConfigError
 from quad_sim.simulator import Simulator
@@ -29,11 +28,6 @@ from quad_sim.vehicle_events import (
 )
 
 MS = 1_000_000  # ns
-
-
-@pytest.fixture(scope="module")
-def params() -> VehicleParams:
-    return load_vehicle(default_vehicle())
 
 
 @pytest.fixture
