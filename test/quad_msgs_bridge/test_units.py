@@ -7,7 +7,7 @@ import math
 import pytest
 
 from quad_msgs_bridge.errors import BridgeError, ConfigError
-from quad_msgs_bridge.units import DIMENSIONS, quantity
+from quad_msgs_bridge.units import DIMENSIONS, file_name, quantity
 
 RPM = 2.0 * math.pi / 60.0
 
@@ -96,3 +96,11 @@ def test_a_bad_element_of_a_list_is_rejected() -> None:
 
 def test_config_error_is_a_bridge_error() -> None:
     assert issubclass(ConfigError, BridgeError)
+
+
+def test_a_file_name_is_read_after_its_keys_are_checked() -> None:
+    assert file_name({"name": "outdoor", "wind": {}}, {"name", "wind"}, "f.yaml") == "outdoor"
+    with pytest.raises(ConfigError, match=r"^f.yaml: name: expected a non-empty string, got ''$"):
+        file_name({"name": "", "wind": {}}, {"name", "wind"}, "f.yaml")
+    with pytest.raises(ConfigError, match=r"^f.yaml: missing key 'wind'$"):
+        file_name({"name": "x"}, {"name", "wind"}, "f.yaml")

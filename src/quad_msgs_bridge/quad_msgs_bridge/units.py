@@ -125,6 +125,15 @@ def check_keys(node: Any, allowed: Iterable[str], where: str) -> None:
         raise ConfigError(f"{where} missing key {missing[0]!r}")
 
 
+def file_name(data: Any, allowed: Iterable[str], source: str) -> str:
+    """The ``name`` of a parameter file whose top level has exactly the ``allowed`` keys (name among them)."""
+    check_keys(data, allowed, f"{source}:")
+    name = data["name"]
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
+    return name
+
+
 def read_section(node: Any, table: Mapping[str, tuple[str, int]], where: str) -> dict[str, Any]:
     """One section of a parameter file, by a table of key -> (dimension, length), to SI values.
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import BOOL, DIMENSIONLESS, check_keys, read_section, read_yaml
+from quad_msgs_bridge.units import BOOL, DIMENSIONLESS, file_name, read_section, read_yaml
 
 from .aero import BodyDrag, Effect, GroundEffect, GustyWind, RotorDrag, RotorInertia, StillAir, WindField
 from .errors import SimConfigError
@@ -179,10 +179,7 @@ def load_aero(name_or_path: str | Path) -> AeroConfig:
 
 
 def aero_from_mapping(data: Any, *, source: str = "<memory>") -> AeroConfig:
-    check_keys(data, _TOP_KEYS, f"{source}:")
-    name = data["name"]
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
+    name = file_name(data, _TOP_KEYS, source)
     try:
         return AeroConfig(
             name=name,

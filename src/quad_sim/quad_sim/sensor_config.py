@@ -17,7 +17,7 @@ from typing import Any, TypeVar
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import BOOL, check_keys, read_section, read_yaml
+from quad_msgs_bridge.units import BOOL, file_name, read_section, read_yaml
 
 from .errors import SimConfigError
 
@@ -215,10 +215,7 @@ def load_sensors(name_or_path: str | Path) -> SensorConfig:
 
 
 def sensors_from_mapping(data: Any, *, source: str = "<memory>") -> SensorConfig:
-    check_keys(data, _TOP_KEYS, f"{source}:")
-    name = data["name"]
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
+    name = file_name(data, _TOP_KEYS, source)
     return SensorConfig(
         name=name,
         imu=_section(data["imu"], "imu", ImuNoiseParams, source),
