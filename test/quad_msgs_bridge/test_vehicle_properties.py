@@ -12,73 +12,38 @@ import math
 import re
 import shutil
 import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import configmutations
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, assume, event, given, settings
+from configmutations import (
+    NON_FINITE,
+    Loc,
+    check_error,
+    dotted,
+    fast,
+    get,
+    is_quantity,
+    mentions,
+    values,
+    walk,
+)
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.units import DIMENSIONS, quantity, read_yaml
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle, vehicle_from_mapping
 
-# Deterministic (same examples on every run) and without a .hypothesis/ database in the tree.
-FAST = settings(
-    max_examples=120,
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-)
+FAST = fast(120)
 
 HUMMINGBIRD = Path(__file__).resolve().parents[2] / "config" / "vehicles" / "hummingbird.yaml"
 RAW: dict[str, Any] = yaml.safe_load(HUMMINGBIRD.read_text(encoding="utf-8"))
 WORKDIR = Path(tempfile.mkdtemp(prefix="vehicle-properties-"))
 atexit.register(shutil.rmtree, WORKDIR, ignore_errors=True)
-
-Loc = tuple[Any, ...]  # a path into the document: mapping keys and list indices
-
-
-# --- the document as locations ---------------------------------------------------------------------
-
-
-def walk(node: Any, loc: Loc = ()) -> Iterator[tuple[Loc, Any]]:
-    yield loc, node
-    if isinstance(node, dict):
-        for key, value in node.items():
-            yield from walk(value, (*loc, key))
-    elif isinstance(node, list):
-        for i, value in enumerate(node):
-            yield from walk(value, (*loc, i))
-
-
-def get(doc: Any, loc: Loc) -> Any:
-    for part in loc:
-        doc = doc[part]
-    return doc
-
-
-def dotted(loc: Loc) -> str:
-    """How the loaders spell a location: ``rotors[2].angle``, ``inertia.xx``."""
-    text = ""
-    for part in loc:
-        text += f"[{part}]" if isinstance(part, int) else ("." if text else "") + str(part)
-    return text
-
-
-def is_quantity(node: Any) -> bool:
-    return isinstance(node, dict) and set(node) == {"value", "unit"}
-
-
-def mentions(message: str, path: Path, name: str) -> bool:
-    """``name`` appears in the message after the file, as a whole key (``mass``, not ``masses``)."""
-    rest = message[len(f"{path}: ") :] if message.startswith(f"{path}: ") else message
-    return re.search(rf"(?<![\w.]){re.escape(name)}(?!\w)", rest) is not None
-
 
 QUANTITIES = [loc for loc, node in walk(RAW) if is_quantity(node)]
 MAPPINGS = [loc for loc, node in walk(RAW) if isinstance(node, dict)]
@@ -153,49 +118,12 @@ def check_valid(p: VehicleParams, path: Path) -> None:
     assert p.source == str(path)
 
 
-def check_error(exc: ConfigError, path: Path, *names: str) -> None:
-    """The message starts with the file and names (one of) the keys."""
-    message = str(exc)
-    assert message.startswith(f"{path}: "), message
-    if names:
-        assert any(mentions(message, path, name) for name in names), (names, message)
-
-
 # --- values to put into a file ---------------------------------------------------------------------
 
-# Text that PyYAML writes and reads back unchanged (it turns NEL, LS, PS and other controls into spaces).
-TEXT_CHARS = st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp"))
-
-
-def text(min_size: int = 0, max_size: int = 8) -> st.SearchStrategy[str]:
-    return st.text(TEXT_CHARS, min_size=min_size, max_size=max_size)
-
-
-NON_FINITE = st.sampled_from([math.nan, math.inf, -math.inf, 10**400, -(10**400)])
-NUMBER = st.one_of(
-    st.integers(-(10**6), 10**6),
-    st.floats(allow_nan=True, allow_infinity=True),
-    st.sampled_from([0, 0.0, -0.0, -1.0, 5e-324, 1.7976931348623157e308, -1e308, 10**400]),
-)
-SCALAR = st.one_of(
-    st.none(),
-    st.booleans(),
-    NUMBER,
-    text(max_size=8),
-    st.sampled_from(["cw", "ccw", "hover", "idle", "1.0", "kg", "rotor_0", ""]),
-)
-KEY = st.one_of(text(min_size=1, max_size=8), st.integers(-5, 5), st.none(), st.sampled_from(["value", "xx", "min"]))
-ANY_VALUE = st.recursive(
-    SCALAR, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(KEY, inner, max_size=4), max_leaves=8
-)
-UNIT = st.one_of(st.sampled_from(ALL_UNITS), text(max_size=8), SCALAR, st.lists(text(max_size=3), max_size=2))
-QUANTITY_NODE = st.fixed_dictionaries(
-    {"value": st.one_of(NUMBER, st.lists(NUMBER, max_size=4), ANY_VALUE), "unit": UNIT}
-)
-UNKNOWN_UNIT = text(max_size=10).filter(lambda u: u not in ALL_UNITS)
-NOT_A_NUMBER = st.one_of(st.none(), st.booleans(), text(max_size=8), st.dictionaries(KEY, SCALAR, max_size=3)).filter(
-    lambda v: not isinstance(v, (int, float)) or isinstance(v, bool)
-)
+VALUES = values(ALL_UNITS, ["cw", "ccw", "hover", "idle", "1.0", "kg", "rotor_0", ""], ["value", "xx", "min"])
+SCALAR, KEY, ANY_VALUE = VALUES.scalar, VALUES.key, VALUES.any_value
+UNIT, QUANTITY_NODE = VALUES.unit, VALUES.quantity_node
+UNKNOWN_UNIT, NOT_A_NUMBER = VALUES.unknown_unit, VALUES.not_a_number
 
 # Keys and values that a mutation names (for the error message) and how it changes the document.
 RELATED = {
@@ -206,53 +134,9 @@ RELATED = {
 }
 
 
-@st.composite
-def mutation(draw: st.DrawFn, doc: Any) -> tuple[Any, tuple[str, ...] | None]:
+def mutation(doc: Any) -> st.SearchStrategy[tuple[Any, tuple[str, ...] | None]]:
     """Change ``doc`` in place once; give the names an error may then report (None: any)."""
-    # Scaling a number keeps the file loadable often enough that acceptance is exercised too.
-    kind = draw(st.sampled_from(["drop", "add", "replace", "scale", "scale", "scale", "unit", "number"]))
-    locations = [loc for loc, _ in walk(doc)]
-    if kind == "drop":
-        keyed = [(loc[:-1], loc[-1]) for loc in locations if loc and isinstance(get(doc, loc[:-1]), dict)]
-        listed = [(loc[:-1], loc[-1]) for loc in locations if loc and isinstance(get(doc, loc[:-1]), list)]
-        if not keyed + listed:
-            return doc, None
-        parent, part = draw(st.sampled_from(keyed + listed))
-        del get(doc, parent)[part]
-        loc = (*parent, part)
-    elif kind == "add":
-        mappings = [loc for loc in locations if isinstance(get(doc, loc), dict)]
-        if not mappings:
-            return doc, None
-        loc = draw(st.sampled_from(mappings))
-        key = draw(KEY)
-        assume(key not in get(doc, loc))
-        get(doc, loc)[key] = draw(ANY_VALUE)
-        if not loc:
-            return doc, (repr(str(key)),)  # the loader names an unknown top-level key
-    else:
-        if kind == "scale":
-            targets = [loc for loc in locations if isinstance(get(doc, loc), float)]
-        elif kind == "unit":
-            targets = [(*loc, "unit") for loc in locations if is_quantity(get(doc, loc))]
-        else:
-            targets = [loc for loc in locations if loc]
-        if not targets:
-            return doc, None
-        loc = draw(st.sampled_from(targets))
-        if kind == "scale":
-            new = get(doc, loc) * draw(st.sampled_from([-1.0, 0.0, 0.5, 2.0, 10.0, 1e3, 1e-3, 1e300, 1e-300]))
-        elif kind == "unit":
-            new = draw(st.one_of(st.sampled_from(ALL_UNITS), UNIT))
-        elif kind == "number":
-            new = draw(NUMBER)
-        else:
-            new = draw(st.one_of(ANY_VALUE, QUANTITY_NODE))
-        get(doc, loc[:-1])[loc[-1]] = new
-    if not loc:
-        return doc, None
-    top = str(loc[0])
-    return doc, (top, *RELATED.get(top, ()))
+    return configmutations.mutation(doc, VALUES, RELATED)
 
 
 # --- quantity --------------------------------------------------------------------------------------
