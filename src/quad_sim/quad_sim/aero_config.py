@@ -19,10 +19,11 @@ import numpy as np
 
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import BOOL, DIMENSIONLESS, file_name, read_section, read_yaml
+from quad_msgs_bridge.units import BOOL, DIMENSIONLESS, file_name, read_yaml
 
 from .aero import BodyDrag, Effect, GroundEffect, GustyWind, RotorDrag, RotorInertia, StillAir, WindField
 from .errors import SimConfigError
+from .param_files import read_record
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
@@ -225,8 +226,4 @@ def load_effects(name_or_path: str | Path, params: VehicleParams, rng: np.random
 
 
 def _section(node: Any, section: str, record: type[_Record], source: str) -> _Record:
-    values = read_section(node, _SECTIONS[section], f"{source}: {section}")
-    try:
-        return record(**values)
-    except SimConfigError as exc:
-        raise ConfigError(f"{source}: {section}.{exc}") from None
+    return read_record(node, _SECTIONS[section], record, section=section, source=source)

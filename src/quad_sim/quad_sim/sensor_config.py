@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-from quad_msgs_bridge.units import BOOL, file_name, read_section, read_yaml
+from quad_msgs_bridge.units import BOOL, file_name, read_yaml
 
 from .errors import SimConfigError
+from .param_files import read_record
 
 NS_PER_S = 1_000_000_000
 _ISA_TROPOPAUSE = 11_000.0  # m: the single-lapse-rate ISA formula holds below this
@@ -226,8 +226,4 @@ def sensors_from_mapping(data: Any, *, source: str = "<memory>") -> SensorConfig
 
 
 def _section(node: Any, section: str, record: type[_Record], source: str) -> _Record:
-    values = read_section(node, _SECTIONS[section], f"{source}: {section}")
-    try:
-        return record(**values)
-    except SimConfigError as exc:
-        raise ConfigError(f"{source}: {section}.{exc}") from None
+    return read_record(node, _SECTIONS[section], record, section=section, source=source)
