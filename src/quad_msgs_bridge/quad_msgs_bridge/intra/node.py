@@ -1,0 +1,129 @@
+"""ComposableNode: an rclpy Node that uses the intra-process path when its context has one.
+
+The node's code stays plain rclpy (create_publisher, create_subscription,
+publish); only the base class changes. Alone in its process (``quadsim run``) it
+is exactly an rclpy Node. Composed with others into a context where
+IntraProcess.enable() was called, its endpoints join that context's manager,
+the time source's /clock subscription included (rclpy's TimeSource subscribes
+through the node it is attached to).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.qos import QoSProfile
+from rclpy.subscription import Subscription
+
+from .endpoints import IntraPublisher, LocalSubscription, is_time_source_callback, takes_info
+from .manager import IntraProcess
+
+
+class ComposableNode(Node):
+    """A Node whose topics go intra-process between nodes of the same context (when enabled)."""
+
+    def create_publisher(
+        self,
+        msg_type: Any,
+        topic: str,
+        qos_profile: QoSProfile | int,
+        *,
+        publisher_class: type[Publisher] = Publisher,
+        **kwargs: Any,
+    ) -> Publisher:
+        intra = IntraProcess.of(self.context)
+        if intra is None or publisher_class is not Publisher:
+            return super().create_publisher(msg_type, topic, qos_profile, publisher_class=publisher_class, **kwargs)
+        pub = super().create_publisher(msg_type, topic, qos_profile, publisher_class=IntraPublisher, **kwargs)
+        assert isinstance(pub, IntraPublisher)
+        pub.attach(intra, self.resolve_topic_name(topic))
+        return pub
+
+    def create_subscription(
+        self,
+        msg_type: Any,
+        topic: str,
+        callback: Callable[..., None],
+        qos_profile: QoSProfile | int,
+        *,
+        raw: bool = False,
+        **kwargs: Any,
+    ) -> Subscription:
+        intra = IntraProcess.of(self.context)
+        if intra is None:
+            return super().create_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
+        if not raw and is_time_source_callback(callback):
+            return self._time_source_subscription(intra, msg_type, topic, callback, qos_profile, **kwargs)
+        local = LocalSubscription(
+            intra,
+            node_name=self.get_fully_qualified_name(),
+            resolved_name=self.resolve_topic_name(topic),
+            msg_type=msg_type,
+            callback=callback,
+            raw=raw,
+            with_info=takes_info(callback),
+        )
+        # The DDS twin hears publishers outside the process; it takes bytes, so an echo
+        # of a local publisher is recognised before anything is deserialised.
+        sub = super().create_subscription(msg_type, topic, local.on_dds, qos_profile, raw=True, **kwargs)
+        local.configure(sub.qos_profile)
+        self._locals()[sub] = local
+        intra.add_subscription(local)
+        return sub
+
+    def _time_source_subscription(
+        self,
+        intra: IntraProcess,
+        msg_type: Any,
+        topic: str,
+        callback: Callable[..., None],
+        qos_profile: QoSProfile | int,
+        **kwargs: Any,
+    ) -> Subscription:
+        """rclpy's TimeSource subscribing to /clock: served by the context's one fan-out.
+
+        Its DDS twin still hears a /clock from outside the process (bag play, a
+        simulator in another process) and calls the time source as rclpy would.
+        """
+        source = callback.__self__  # type: ignore[attr-defined]
+        resolved = self.resolve_topic_name(topic)
+        twin = LocalSubscription(
+            intra,
+            node_name=self.get_fully_qualified_name(),
+            resolved_name=resolved,
+            msg_type=msg_type,
+            callback=callback,
+            raw=False,
+            with_info=False,
+        )
+        sub = super().create_subscription(msg_type, topic, twin.on_dds, qos_profile, raw=True, **kwargs)
+        twin.configure(sub.qos_profile)
+        intra.add_time_source(source, resolved_name=resolved, msg_type=msg_type, qos=sub.qos_profile)
+        self._time_sources()[sub] = (intra, source)
+        return sub
+
+    def destroy_publisher(self, publisher: Publisher) -> bool:
+        if isinstance(publisher, IntraPublisher):
+            publisher.detach()
+        return super().destroy_publisher(publisher)
+
+    def destroy_subscription(self, subscription: Subscription) -> bool:
+        local = self._locals().pop(subscription, None)
+        if local is not None:
+            local.intra.remove_subscription(local)
+        served = self._time_sources().pop(subscription, None)
+        if served is not None:
+            served[0].remove_time_source(served[1])
+        return super().destroy_subscription(subscription)
+
+    def _locals(self) -> dict[Subscription, LocalSubscription]:
+        # Also during Node.__init__, where the time source subscribes before our fields exist.
+        found: dict[Subscription, LocalSubscription] = self.__dict__.setdefault("_intra_locals", {})
+        return found
+
+    def _time_sources(self) -> dict[Subscription, tuple[IntraProcess, Any]]:
+        found: dict[Subscription, tuple[IntraProcess, Any]] = self.__dict__.setdefault("_intra_time_sources", {})
+        return found
