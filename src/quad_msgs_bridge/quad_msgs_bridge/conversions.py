@@ -1,7 +1,11 @@
-"""ROS messages <-> numpy arrays, for the nodes of both packages.
+"""ROS messages <-> numbers, for the nodes of both packages.
 
 Decoders validate against the contract and raise MessageError with one clear
 line; they never return NaN. Quaternions are (x, y, z, w), stamps integer ns.
+Each decoder comes in two forms: ``*_values`` gives plain floats in named
+tuples (what the nodes use on every step: numpy's per-call cost is larger than
+the arithmetic on a 3-vector), ``read_*`` the same values as numpy arrays.
+The encoders build their messages with fastmsg (no rosidl constructor).
 """
 
 from __future__ import annotations
@@ -9,14 +13,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from std_msgs.msg import Header
 
+from . import fastmsg
 from .contract import BODY_FRAME, GPS_FRAME, IMU_FRAME, WORLD_FRAME
 from .errors import MessageError
 
@@ -25,9 +32,15 @@ NS = 1_000_000_000
 # What the encoders take: any sequence of floats, numpy arrays included.
 Vector = Sequence[float] | np.ndarray
 
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+_isfinite = math.isfinite
+
 
 def ns_to_stamp(ns: int) -> Time:
-    return Time(sec=ns // NS, nanosec=ns % NS)
+    sec, nanosec = divmod(ns, NS)
+    return fastmsg.stamp(sec, nanosec)
 
 
 def stamp_to_ns(stamp: Time) -> int:
@@ -35,23 +48,44 @@ def stamp_to_ns(stamp: Time) -> int:
 
 
 def clock_msg(ns: int) -> Clock:
-    return Clock(clock=ns_to_stamp(ns))
+    sec, nanosec = divmod(ns, NS)
+    return fastmsg.clock(sec, nanosec)
 
 
-def _vec(v: object) -> tuple[float, float, float]:
+def _header(stamp_ns: int, frame_id: str) -> Header:
+    sec, nanosec = divmod(stamp_ns, NS)
+    return fastmsg.header(sec, nanosec, frame_id)
+
+
+def _vec(v: object) -> Vec3:
     return (float(v.x), float(v.y), float(v.z))  # type: ignore[attr-defined]
 
 
-def _quat(q: object) -> tuple[float, float, float, float]:
+def _quat(q: object) -> Quat:
     return (float(q.x), float(q.y), float(q.z), float(q.w))  # type: ignore[attr-defined]
 
 
-def _set_vec(target: object, v: Vector) -> None:
-    target.x, target.y, target.z = float(v[0]), float(v[1]), float(v[2])  # type: ignore[attr-defined]
+def _finite(values: Sequence[float]) -> bool:
+    return all(map(_isfinite, values))
 
 
-def _set_quat(target: object, q: Vector) -> None:
-    target.x, target.y, target.z, target.w = (float(c) for c in q)  # type: ignore[attr-defined]
+def _vector3(v: Vector) -> Vector3:
+    return fastmsg.vector3(float(v[0]), float(v[1]), float(v[2]))
+
+
+def _quaternion(q: Vector) -> Quat:
+    x, y, z, w = (float(c) for c in q)
+    return (x, y, z, w)
+
+
+# -- imu ----------------------------------------------------------------------------------------
+
+
+class ImuValues(NamedTuple):
+    stamp_ns: int
+    angular_velocity: Vec3  # rad/s, imu_link
+    linear_acceleration: Vec3  # specific force, m/s^2, imu_link
+    orientation: Quat | None  # xyzw, None when the message carries none
 
 
 @dataclass(frozen=True)
@@ -70,28 +104,39 @@ def imu_msg(
     orientation: Vector | None = None,
     frame_id: str = IMU_FRAME,
 ) -> Imu:
-    msg = Imu()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = frame_id
-    _set_vec(msg.angular_velocity, angular_velocity)
-    _set_vec(msg.linear_acceleration, linear_acceleration)
-    if orientation is None:
-        # REP-145: -1 in the first element means "no orientation estimate".
-        msg.orientation_covariance[0] = -1.0
-    else:
-        _set_quat(msg.orientation, orientation)
-    return msg
+    """orientation None: REP-145's "no orientation estimate" (orientation_covariance[0] = -1)."""
+    return fastmsg.imu(
+        _header(stamp_ns, frame_id),
+        _vector3(angular_velocity),
+        _vector3(linear_acceleration),
+        None if orientation is None else _quaternion(orientation),
+    )
+
+
+def imu_values(msg: Imu) -> ImuValues:
+    gyro = _vec(msg.angular_velocity)
+    acc = _vec(msg.linear_acceleration)
+    orientation = _quat(msg.orientation) if msg.orientation_covariance[0] != -1.0 else None
+    if not (_finite(gyro) and _finite(acc) and (orientation is None or _finite(orientation))):
+        raise MessageError("Imu message holds NaN or Inf")
+    return ImuValues(stamp_to_ns(msg.header.stamp), gyro, acc, orientation)
 
 
 def read_imu(msg: Imu) -> ImuReading:
-    gyro = np.array(_vec(msg.angular_velocity))
-    acc = np.array(_vec(msg.linear_acceleration))
-    has_orientation = msg.orientation_covariance[0] != -1.0
-    orientation = np.array(_quat(msg.orientation)) if has_orientation else None
-    values = [gyro, acc] + ([orientation] if orientation is not None else [])
-    if not all(np.isfinite(v).all() for v in values):
-        raise MessageError("Imu message holds NaN or Inf")
-    return ImuReading(stamp_to_ns(msg.header.stamp), gyro, acc, orientation)
+    v = imu_values(msg)
+    orientation = None if v.orientation is None else np.array(v.orientation)
+    return ImuReading(v.stamp_ns, np.array(v.angular_velocity), np.array(v.linear_acceleration), orientation)
+
+
+# -- odometry -----------------------------------------------------------------------------------
+
+
+class OdometryValues(NamedTuple):
+    stamp_ns: int
+    position: Vec3  # m, odom (world)
+    orientation: Quat  # xyzw, body in world
+    linear_velocity: Vec3  # m/s, base_link
+    angular_velocity: Vec3  # rad/s, base_link
 
 
 @dataclass(frozen=True)
@@ -111,57 +156,88 @@ def odometry_msg(
     linear_velocity: Vector,
     angular_velocity: Vector,
 ) -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.child_frame_id = BODY_FRAME
-    _set_vec(msg.pose.pose.position, position)
-    _set_quat(msg.pose.pose.orientation, orientation)
-    _set_vec(msg.twist.twist.linear, linear_velocity)
-    _set_vec(msg.twist.twist.angular, angular_velocity)
-    return msg
+    where = fastmsg.pose(
+        fastmsg.point(float(position[0]), float(position[1]), float(position[2])),
+        fastmsg.quaternion(*_quaternion(orientation)),
+    )
+    return fastmsg.odometry(
+        _header(stamp_ns, WORLD_FRAME),
+        BODY_FRAME,
+        where,
+        _vector3(linear_velocity),
+        _vector3(angular_velocity),
+    )
+
+
+def odometry_values(msg: Odometry) -> OdometryValues:
+    pose, twist = msg.pose.pose, msg.twist.twist
+    values = OdometryValues(
+        stamp_to_ns(msg.header.stamp),
+        _vec(pose.position),
+        _quat(pose.orientation),
+        _vec(twist.linear),
+        _vec(twist.angular),
+    )
+    if not (_finite(values[1]) and _finite(values[2]) and _finite(values[3]) and _finite(values[4])):
+        raise MessageError("Odometry message holds NaN or Inf")
+    return values
 
 
 def read_odometry(msg: Odometry) -> OdometryReading:
-    reading = OdometryReading(
-        stamp_to_ns(msg.header.stamp),
-        np.array(_vec(msg.pose.pose.position)),
-        np.array(_quat(msg.pose.pose.orientation)),
-        np.array(_vec(msg.twist.twist.linear)),
-        np.array(_vec(msg.twist.twist.angular)),
+    v = odometry_values(msg)
+    return OdometryReading(
+        v.stamp_ns,
+        np.array(v.position),
+        np.array(v.orientation),
+        np.array(v.linear_velocity),
+        np.array(v.angular_velocity),
     )
-    arrays = (reading.position, reading.orientation, reading.linear_velocity, reading.angular_velocity)
-    if not all(np.isfinite(a).all() for a in arrays):
-        raise MessageError("Odometry message holds NaN or Inf")
-    return reading
+
+
+# -- rotor speeds -------------------------------------------------------------------------------
 
 
 def speeds_msg(*, stamp_ns: int, names: Sequence[str], speeds: Vector) -> JointState:
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = BODY_FRAME
-    msg.name = list(names)
-    msg.velocity = [float(s) for s in speeds]
-    return msg
+    return fastmsg.joint_state(
+        _header(stamp_ns, BODY_FRAME),
+        list(names),
+        [float(s) for s in speeds],
+    )
 
 
-def read_speeds(msg: JointState, names: Sequence[str]) -> tuple[int, np.ndarray]:
+def speeds_values(msg: JointState, names: Sequence[str]) -> tuple[int, list[float]]:
     """Validate a rotor speed message against the contract: rad/s, one per rotor, in order.
 
     ``name`` may be empty (then the order is the contract's); if given it must
     match exactly, so a client with its rotors numbered differently is told.
     """
+    velocity = msg.velocity
     n = len(names)
-    if len(msg.velocity) != n:
-        raise MessageError(f"expected {n} rotor speeds, got {len(msg.velocity)}")
+    if len(velocity) != n:
+        raise MessageError(f"expected {n} rotor speeds, got {len(velocity)}")
     if len(msg.name) and list(msg.name) != list(names):
         raise MessageError(f"rotor names must be {list(names)} in that order, got {list(msg.name)}")
-    speeds = np.array(msg.velocity, dtype=float)
-    if not np.isfinite(speeds).all():
+    speeds = [float(v) for v in velocity]
+    if not _finite(speeds):
         raise MessageError("rotor speeds hold NaN or Inf")
-    if (speeds < 0.0).any():
-        raise MessageError(f"rotor speeds must be >= 0 rad/s, got {speeds.round(3).tolist()}")
+    if min(speeds) < 0.0:
+        raise MessageError(f"rotor speeds must be >= 0 rad/s, got {[round(v, 3) for v in speeds]}")
     return stamp_to_ns(msg.header.stamp), speeds
+
+
+def read_speeds(msg: JointState, names: Sequence[str]) -> tuple[int, np.ndarray]:
+    """speeds_values, the speeds as an array."""
+    stamp_ns, speeds = speeds_values(msg, names)
+    return stamp_ns, np.array(speeds)
+
+
+# -- setpoint -----------------------------------------------------------------------------------
+
+
+class SetpointValues(NamedTuple):
+    stamp_ns: int
+    altitude: float  # m
+    orientation: Quat  # xyzw, normalised
 
 
 @dataclass(frozen=True)
@@ -173,25 +249,27 @@ class SetpointReading:
 
 def setpoint_msg(*, stamp_ns: int, altitude: float, orientation: Vector, x: float = 0.0, y: float = 0.0) -> PoseStamped:
     """x, y (m, odom) are carried for controllers that hold a position; ours holds altitude and attitude."""
-    msg = PoseStamped()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.pose.position.x = float(x)
-    msg.pose.position.y = float(y)
-    msg.pose.position.z = float(altitude)
-    _set_quat(msg.pose.orientation, orientation)
-    return msg
+    where = fastmsg.pose(
+        fastmsg.point(float(x), float(y), float(altitude)), fastmsg.quaternion(*_quaternion(orientation))
+    )
+    return fastmsg.pose_stamped(_header(stamp_ns, WORLD_FRAME), where)
+
+
+def setpoint_values(msg: PoseStamped) -> SetpointValues:
+    q = _quat(msg.pose.orientation)
+    z = float(msg.pose.position.z)
+    if not (_finite(q) and _isfinite(z)):
+        raise MessageError("setpoint holds NaN or Inf")
+    norm = math.hypot(*q)
+    if abs(norm - 1.0) > 1e-3:
+        raise MessageError(f"setpoint orientation must be a unit quaternion, norm is {norm:.4f}")
+    x, y, qz, w = q
+    return SetpointValues(stamp_to_ns(msg.header.stamp), z, (x / norm, y / norm, qz / norm, w / norm))
 
 
 def read_setpoint(msg: PoseStamped) -> SetpointReading:
-    q = np.array(_quat(msg.pose.orientation))
-    z = float(msg.pose.position.z)
-    if not (np.isfinite(q).all() and math.isfinite(z)):
-        raise MessageError("setpoint holds NaN or Inf")
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > 1e-3:
-        raise MessageError(f"setpoint orientation must be a unit quaternion, norm is {norm:.4f}")
-    return SetpointReading(stamp_to_ns(msg.header.stamp), z, q / norm)
+    v = setpoint_values(msg)
+    return SetpointReading(v.stamp_ns, v.altitude, np.array(v.orientation))
 
 
 # -- the optional sensors: GPS and barometer (encoders only; readers are other people's code) ---------
@@ -224,7 +302,7 @@ def gps_velocity_msg(*, stamp_ns: int, velocity_enu: Vector) -> TwistStamped:
     msg = TwistStamped()
     msg.header.stamp = ns_to_stamp(stamp_ns)
     msg.header.frame_id = WORLD_FRAME
-    _set_vec(msg.twist.linear, velocity_enu)
+    msg.twist.linear = _vector3(velocity_enu)
     return msg
 
 
