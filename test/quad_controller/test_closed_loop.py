@@ -16,7 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from plain_formulations import NumpyMixer
 
+from quad_controller import controller as controller_module
 from quad_controller.complementary import ComplementaryFilter
 from quad_controller.controller import AltitudeAttitudeController, ControllerInput
 from quad_controller.gains import ControllerGains, default_gains_path, load_gains
@@ -179,6 +181,19 @@ def test_takeoff_reaches_one_metre(params: VehicleParams, gains: ControllerGains
     assert f.z[0] == 0.0
     assert abs(f.z[-1] - 1.0) < 0.03
     assert np.abs(f.roll).max() < 0.5 * DEG
+
+
+def test_the_paper_flight_is_the_numpy_flight_to_rounding(
+    params: VehicleParams, gains: ControllerGains, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    scenario = load_scenario(scenario_path("paper"))
+    lean = fly(scenario, params, gains)
+    monkeypatch.setattr(controller_module, "Mixer", NumpyMixer)
+    plain = fly(scenario, params, gains)
+    # Measured: at most 2.3e-13 rad/s, 2.2e-16 m and 1.8e-15 rad over the 6 s.
+    assert np.abs(lean.speeds - plain.speeds).max() < 1e-9  # of ~400 rad/s
+    assert np.abs(lean.z - plain.z).max() < 1e-12
+    assert np.abs(lean.roll - plain.roll).max() < 1e-12
 
 
 if __name__ == "__main__":

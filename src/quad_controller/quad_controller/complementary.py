@@ -18,19 +18,20 @@ for the chosen value and the closed-loop measurements behind it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ControllerError
-from .rotations import euler_rates, euler_to_quaternion, quaternion_to_euler, wrap_angle
+from .rotations import Quat, euler_rates, euler_to_quaternion, quaternion_to_euler, wrap_angle
 
 # Below this specific force (m/s^2) the accelerometer carries no direction (free fall):
 # the filter then trusts the gyro alone for that sample.
 _MIN_SPECIFIC_FORCE = 1e-3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Attitude:
     """Euler angles (rad), ZYX convention: R = Rz(yaw) Ry(pitch) Rx(roll), body FLU in world ENU."""
 
@@ -38,31 +39,35 @@ class Attitude:
     pitch: float
     yaw: float
 
-    def quaternion(self) -> np.ndarray:
+    def quaternion(self) -> Quat:
         """(x, y, z, w), as in geometry_msgs/Quaternion."""
         return euler_to_quaternion(self.roll, self.pitch, self.yaw)
 
     @classmethod
-    def from_quaternion(cls, q: np.ndarray) -> Attitude:
+    def from_quaternion(cls, q: Sequence[float] | np.ndarray) -> Attitude:
         q = np.asarray(q, dtype=float)
         if q.shape != (4,) or not np.all(np.isfinite(q)) or not np.linalg.norm(q) > 0.0:
             raise ControllerError(f"quaternion must be 4 finite numbers (x, y, z, w), not all zero; got {q!r}")
         return cls(*quaternion_to_euler(q))
 
 
-def accel_angles(accel: np.ndarray) -> tuple[float, float]:
+def accel_angles(accel: Sequence[float] | np.ndarray) -> tuple[float, float]:
     """(roll, pitch) that the specific force (body frame) implies if it were gravity alone."""
-    fx, fy, fz = (float(v) for v in accel)
+    fx, fy, fz = float(accel[0]), float(accel[1]), float(accel[2])
     return math.atan2(fy, fz), math.atan2(-fx, math.hypot(fy, fz))
 
 
-def _vector3(name: str, value: np.ndarray) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,):
-        raise ControllerError(f"{name} must have shape (3,), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ControllerError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
+def _vector3(name: str, value: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
+    """Three finite floats; plain floats because numpy's per-call cost dwarfs 3-vector arithmetic."""
+    try:
+        if len(value) != 3:
+            raise ControllerError(f"{name} must have shape (3,), got {np.shape(value)}")
+        x, y, z = float(value[0]), float(value[1]), float(value[2])
+    except (TypeError, ValueError):
+        raise ControllerError(f"{name} must have shape (3,), got {np.shape(value)}") from None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ControllerError(f"{name} must be finite, got {[x, y, z]}")
+    return x, y, z
 
 
 class ComplementaryFilter:
@@ -95,13 +100,13 @@ class ComplementaryFilter:
     def reset(self) -> None:
         self._attitude = None
 
-    def update(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> Attitude:
+    def update(self, gyro: Sequence[float] | np.ndarray, accel: Sequence[float] | np.ndarray, dt: float) -> Attitude:
         """One sample: gyro (p, q, r) rad/s and specific force m/s^2 in the body frame, dt s."""
         g = _vector3("gyro", gyro)
-        f = _vector3("accel", accel)
+        fx, fy, fz = f = _vector3("accel", accel)
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt >= 0.0):
             raise ControllerError(f"dt must be a finite number >= 0 s, got {dt!r}")
-        usable = float(np.linalg.norm(f)) > _MIN_SPECIFIC_FORCE
+        usable = math.sqrt(fx * fx + fy * fy + fz * fz) > _MIN_SPECIFIC_FORCE
 
         if self._attitude is None:
             # First sample: the accelerometer is the only absolute reference; yaw starts at 0.

@@ -13,7 +13,7 @@ implies; it avoids differentiating the filter output and is exact at hover.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,14 +26,18 @@ from .pid import PID
 from .rotations import wrap_angle
 
 
-def _finite(record: object) -> None:
-    for f in fields(record):  # type: ignore[arg-type]
-        value = getattr(record, f.name)
+def _refuse_non_finite(record: object, names: tuple[str, ...]) -> None:
+    """Raise for the first field that is not a finite number (the slow path, run on failure only)."""
+    for name in names:
+        value = getattr(record, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ControllerError(f"{type(record).__name__}.{f.name} must be a finite number, got {value!r}")
+            raise ControllerError(f"{type(record).__name__}.{name} must be a finite number, got {value!r}")
 
 
-@dataclass(frozen=True)
+_isfinite = math.isfinite
+
+
+@dataclass(frozen=True, slots=True)
 class Setpoint:
     z: float  # m, world ENU altitude
     roll: float  # rad
@@ -41,10 +45,16 @@ class Setpoint:
     yaw: float  # rad
 
     def __post_init__(self) -> None:
-        _finite(self)
+        # One expression on the common path: this record is made on every control step.
+        try:
+            if _isfinite(self.z) and _isfinite(self.roll) and _isfinite(self.pitch) and _isfinite(self.yaw):
+                return
+        except TypeError:
+            pass
+        _refuse_non_finite(self, ("z", "roll", "pitch", "yaw"))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ControllerInput:
     """The state the controller sees: filter estimate, gyro rates, odometry altitude."""
 
@@ -58,7 +68,21 @@ class ControllerInput:
     vz: float  # m/s, world
 
     def __post_init__(self) -> None:
-        _finite(self)
+        try:
+            if (
+                _isfinite(self.roll)
+                and _isfinite(self.pitch)
+                and _isfinite(self.yaw)
+                and _isfinite(self.p)
+                and _isfinite(self.q)
+                and _isfinite(self.r)
+                and _isfinite(self.z)
+                and _isfinite(self.vz)
+            ):
+                return
+        except TypeError:
+            pass
+        _refuse_non_finite(self, ("roll", "pitch", "yaw", "p", "q", "r", "z", "vz"))
 
 
 def _pid(g: PIDGains) -> PID:
@@ -74,7 +98,7 @@ class AltitudeAttitudeController:
         self.roll_pid = _pid(gains.roll)
         self.pitch_pid = _pid(gains.pitch)
         self.yaw_pid = _pid(gains.yaw)
-        self._inertia = np.asarray(params.inertia, dtype=float)
+        self._inertia = tuple(float(v) for v in params.inertia)  # diagonal, kg m^2
         self._cos_floor = math.cos(gains.max_tilt_compensation)
         self.reset()
 
@@ -83,9 +107,9 @@ class AltitudeAttitudeController:
             pid.reset()
         # Last outputs, for logging.
         self.last_acceleration = 0.0  # u_z, m/s^2
-        self.last_angular_acceleration = np.zeros(3)  # rad/s^2
+        self.last_angular_acceleration: tuple[float, float, float] = (0.0, 0.0, 0.0)  # rad/s^2
         self.last_thrust = 0.0  # N, requested (before mixer saturation)
-        self.last_torque = np.zeros(3)  # N m, requested
+        self.last_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)  # N m, requested
         self.last_speeds = np.full(len(self.params.rotors), self.params.hover_speed)
 
     def update(self, setpoint: Setpoint, state: ControllerInput, dt: float) -> np.ndarray:
@@ -102,14 +126,13 @@ class AltitudeAttitudeController:
         lim = self.gains.max_tilt
         roll_ref = min(max(setpoint.roll, -lim), lim)
         pitch_ref = min(max(setpoint.pitch, -lim), lim)
-        u = np.array(
-            [
-                self.roll_pid.update(roll_ref - state.roll, dt, derivative=-state.p),
-                self.pitch_pid.update(pitch_ref - state.pitch, dt, derivative=-state.q),
-                self.yaw_pid.update(wrap_angle(setpoint.yaw - state.yaw), dt, derivative=-state.r),
-            ]
+        u = (
+            self.roll_pid.update(roll_ref - state.roll, dt, derivative=-state.p),
+            self.pitch_pid.update(pitch_ref - state.pitch, dt, derivative=-state.q),
+            self.yaw_pid.update(wrap_angle(setpoint.yaw - state.yaw), dt, derivative=-state.r),
         )
-        torque = self._inertia * u
+        ix, iy, iz = self._inertia
+        torque = (ix * u[0], iy * u[1], iz * u[2])
         speeds = self.mixer.speeds(thrust, torque)
 
         self.last_acceleration = u_z

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.context import Context
-from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import MessageError
+from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 
@@ -21,7 +21,7 @@ from .complementary import ComplementaryFilter
 from .gains import load_gains
 
 
-class FilterNode(Node):
+class FilterNode(ComposableNode):
     def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
         super().__init__("filter_node", context=context, cli_args=cli_args)
         self.declare_parameter(
@@ -42,7 +42,7 @@ class FilterNode(Node):
 
     def _on_imu(self, msg: Imu) -> None:
         try:
-            raw = conversions.read_imu(msg)
+            raw = conversions.imu_values(msg)
         except MessageError as exc:
             self.log.warn("bad-imu", f"imu sample rejected: {exc}")
             return

@@ -16,6 +16,9 @@ Saturation strategy (when A^-1 [T, tau] leaves [min_speed^2, max_speed^2]):
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 
 from quad_msgs_bridge.vehicle import VehicleParams
@@ -40,6 +43,8 @@ class Mixer:
             raise ControllerError(f"{params.source}: rotor layout cannot produce independent thrust, roll, pitch, yaw")
         # pinv equals the inverse for n = 4 and gives the minimum-norm w^2 for n > 4.
         self.inverse = np.linalg.pinv(self.allocation)
+        # The same rows as plain floats, for the unsaturated case of every step.
+        self._rows = tuple(tuple(float(v) for v in row) for row in self.inverse)
         self.n = n
         self.min_speed = params.min_speed
         self.max_speed = params.max_speed
@@ -54,15 +59,27 @@ class Mixer:
             raise ControllerError(f"speeds must be {self.n} finite numbers (rad/s), got {w!r}")
         return self.allocation @ (w * w)
 
-    def speeds(self, thrust: float, torque: np.ndarray) -> np.ndarray:
-        """Rotor speeds (rad/s) for a total thrust (N) and body torque (N m), saturated."""
-        tau = np.asarray(torque, dtype=float)
-        if tau.shape != (3,) or not np.all(np.isfinite(tau)) or not np.isfinite(thrust):
-            raise ControllerError(f"thrust and torque must be finite (torque shape (3,)), got {thrust!r}, {tau!r}")
-        w2 = self.inverse @ np.concatenate(([thrust], tau))
-        if np.any(w2 < self._lo) or np.any(w2 > self._hi):
-            w2 = self._saturate(float(thrust), tau)
-        return np.sqrt(np.clip(w2, self._lo, self._hi))
+    def speeds(self, thrust: float, torque: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Rotor speeds (rad/s) for a total thrust (N) and body torque (N m), saturated.
+
+        The unsaturated case (nearly every step) in plain floats: A^-1 [T, tau] summed in
+        order, where the matrix product would sum in BLAS's order; the two agree to the
+        last bits (test_mixer.py).
+        """
+        try:
+            t = float(thrust)
+            tx, ty, tz = (float(v) for v in torque)
+        except (TypeError, ValueError):
+            raise ControllerError(
+                f"thrust and torque must be finite (torque shape (3,)), got {thrust!r}, {torque!r}"
+            ) from None
+        if not (math.isfinite(t) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
+            raise ControllerError(f"thrust and torque must be finite (torque shape (3,)), got {thrust!r}, {torque!r}")
+        lo, hi = self._lo, self._hi
+        w2 = [a * t + b * tx + c * ty + d * tz for a, b, c, d in self._rows]
+        if min(w2) < lo or max(w2) > hi:
+            return np.sqrt(np.clip(self._saturate(t, np.array([tx, ty, tz])), lo, hi))
+        return np.array([math.sqrt(v) for v in w2])
 
     def _saturate(self, thrust: float, tau: np.ndarray) -> np.ndarray:
         t = min(max(thrust, self.n * self._ct * self._lo), self.n * self._ct * self._hi)

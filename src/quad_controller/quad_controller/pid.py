@@ -25,6 +25,16 @@ def _limit(name: str, value: float | None) -> float | None:
     return float(value)
 
 
+_isfinite = math.isfinite
+
+
+def _check_inputs(error: float, dt: float) -> None:
+    if isinstance(error, bool) or not isinstance(error, (int, float)) or not math.isfinite(error):
+        raise ControllerError(f"PID error must be a finite number, got {error!r}")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0.0:
+        raise ControllerError(f"PID dt must be a finite number >= 0 s, got {dt!r}")
+
+
 class PID:
     """u = kp e + ki integral(e) + kd de/dt, clamped to +-output_limit.
 
@@ -72,11 +82,11 @@ class PID:
         """One step. ``derivative`` given: used as de/dt (pass -measured_rate for
         derivative-on-measurement); otherwise the finite difference of the error, which is 0
         on the first call (no kick from the initial error) and held when dt == 0."""
-        if isinstance(error, bool) or not isinstance(error, (int, float)) or not math.isfinite(error):
-            raise ControllerError(f"PID error must be a finite number, got {error!r}")
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0.0:
-            raise ControllerError(f"PID dt must be a finite number >= 0 s, got {dt!r}")
-        if derivative is not None and not math.isfinite(derivative):
+        # The common case in one expression (four PIDs run on every control step); the
+        # descriptive checks run only when it fails.
+        if not (type(error) is float and type(dt) is float and _isfinite(error) and _isfinite(dt) and dt >= 0.0):
+            _check_inputs(error, dt)
+        if derivative is not None and not _isfinite(derivative):
             raise ControllerError(f"PID derivative must be finite, got {derivative!r}")
 
         if derivative is not None:

@@ -10,21 +10,23 @@ from __future__ import annotations
 import enum
 import math
 
-import numpy as np
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
-from rclpy.node import Node
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import Imu, JointState
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError, MessageError
+from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 from quad_msgs_bridge.vehicle import load_vehicle
 
 from .controller import AltitudeAttitudeController, ControllerInput, Setpoint
 from .gains import load_gains
-from .rotations import euler_to_matrix, quaternion_to_euler
+from .rotations import quaternion_to_euler, world_vertical
 
 
 class AttitudeSource(enum.Enum):
@@ -32,7 +34,7 @@ class AttitudeSource(enum.Enum):
     GROUND_TRUTH = "ground_truth"  # odom orientation and body rates
 
 
-class PidNode(Node):
+class PidNode(ComposableNode):
     def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
         super().__init__("pid_node", context=context, cli_args=cli_args)
         declare = {
@@ -71,11 +73,14 @@ class PidNode(Node):
                 )
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.log = RateLimitedLog(self)
-        self.imu: conversions.ImuReading | None = None
-        self.odom: conversions.OdometryReading | None = None
-        self.setpoint: conversions.SetpointReading | None = None
+        self.imu: conversions.ImuValues | None = None
+        self.odom: conversions.OdometryValues | None = None
+        self.setpoint: conversions.SetpointValues | None = None
         self.last_ns: int | None = None
-        self.last_msg = None
+        self.last_msg: JointState | None = None
+        self.names = list(self.vehicle.rotor_names)
+        self._setpoint_key: tuple[float, tuple[float, ...]] | None = None
+        self._setpoint = Setpoint(z=0.0, roll=0.0, pitch=0.0, yaw=0.0)
 
         self.pub = self.create_publisher(
             contract.MOTOR_COMMAND.msg_type, contract.MOTOR_COMMAND.name, contract.MOTOR_COMMAND.publisher_qos
@@ -109,9 +114,9 @@ class PidNode(Node):
             )
         return SetParametersResult(successful=True)
 
-    def _on_odom(self, msg: object) -> None:
+    def _on_odom(self, msg: Odometry) -> None:
         try:
-            reading = conversions.read_odometry(msg)
+            reading = conversions.odometry_values(msg)
         except MessageError as exc:
             self.log.warn("bad-odom", f"odom rejected: {exc}")
             return
@@ -121,17 +126,17 @@ class PidNode(Node):
         self.odom = reading
         self._try_step()
 
-    def _on_imu(self, msg: object) -> None:
+    def _on_imu(self, msg: Imu) -> None:
         try:
-            self.imu = conversions.read_imu(msg)
+            self.imu = conversions.imu_values(msg)
         except MessageError as exc:
             self.log.warn("bad-imu", f"imu/data rejected: {exc}")
             return
         self._try_step()
 
-    def _on_setpoint(self, msg: object) -> None:
+    def _on_setpoint(self, msg: PoseStamped) -> None:
         try:
-            self.setpoint = conversions.read_setpoint(msg)
+            self.setpoint = conversions.setpoint_values(msg)
         except MessageError as exc:
             self.log.warn("bad-setpoint", f"setpoint rejected: {exc}")
             return
@@ -146,36 +151,47 @@ class PidNode(Node):
             return
         if self.wait_for_setpoint and sp.stamp_ns != t:
             return
+        true_roll, true_pitch, true_yaw = _euler(odom.orientation)
         if self.source is AttitudeSource.FILTER:
-            if self.imu is None or self.imu.stamp_ns != t or self.imu.orientation is None:
+            imu = self.imu
+            if imu is None or imu.stamp_ns != t or imu.orientation is None:
                 return
-            roll, pitch, yaw = quaternion_to_euler(self.imu.orientation)
-            rates = self.imu.angular_velocity
+            roll, pitch, yaw = _euler(imu.orientation)
+            p, q, r = imu.angular_velocity
         else:
-            roll, pitch, yaw = quaternion_to_euler(odom.orientation)
-            rates = odom.angular_velocity
+            roll, pitch, yaw = true_roll, true_pitch, true_yaw
+            p, q, r = odom.angular_velocity
+        if math.isnan(roll) or math.isnan(true_roll):
+            self.log.warn("zero-quaternion", f"an orientation at {t} ns is all zeros; no command")
+            return
         # The twist is in base_link; the altitude loop wants the world vertical speed.
-        vz = float((euler_to_matrix(*quaternion_to_euler(odom.orientation)) @ odom.linear_velocity)[2])
-        state = ControllerInput(
-            roll=roll,
-            pitch=pitch,
-            yaw=yaw,
-            p=float(rates[0]),
-            q=float(rates[1]),
-            r=float(rates[2]),
-            z=float(odom.position[2]),
-            vz=vz,
-        )
-        sp_roll, sp_pitch, sp_yaw = quaternion_to_euler(sp.orientation)
-        setpoint = Setpoint(z=sp.altitude, roll=sp_roll, pitch=sp_pitch, yaw=sp_yaw)
+        vz = world_vertical(true_roll, true_pitch, odom.linear_velocity)
+        state = ControllerInput(roll=roll, pitch=pitch, yaw=yaw, p=p, q=q, r=r, z=odom.position[2], vz=vz)
+        setpoint = self._setpoint_record(sp)
         dt = 0.0 if self.last_ns is None else (t - self.last_ns) * 1e-9
         speeds = self.controller.update(setpoint, state, dt)
-        if not np.isfinite(speeds).all():
+        if not all(map(math.isfinite, speeds)):
             self.log.warn("nan", f"controller produced {speeds}; not sent")
             return
         self.last_ns = t
-        self.last_msg = conversions.speeds_msg(stamp_ns=t, names=self.vehicle.rotor_names, speeds=speeds)
+        self.last_msg = conversions.speeds_msg(stamp_ns=t, names=self.names, speeds=speeds)
         self.pub.publish(self.last_msg)
+
+    def _setpoint_record(self, sp: conversions.SetpointValues) -> Setpoint:
+        """The controller's Setpoint; a scenario holds each value for many steps, so it is kept."""
+        key = (sp.altitude, sp.orientation)
+        if key != self._setpoint_key:
+            sp_roll, sp_pitch, sp_yaw = quaternion_to_euler(sp.orientation)
+            self._setpoint = Setpoint(z=sp.altitude, roll=sp_roll, pitch=sp_pitch, yaw=sp_yaw)
+            self._setpoint_key = key
+        return self._setpoint
+
+
+def _euler(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
+    """quaternion_to_euler, NaN for an all-zero quaternion (a message may carry one) instead of raising."""
+    if not (q[0] or q[1] or q[2] or q[3]):
+        return math.nan, math.nan, math.nan
+    return quaternion_to_euler(q)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,11 +10,11 @@ import math
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.context import Context
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import run_node
 
@@ -22,7 +22,7 @@ from .rotations import euler_to_quaternion
 from .scenario import load_scenario
 
 
-class SetpointNode(Node):
+class SetpointNode(ComposableNode):
     def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
         super().__init__("setpoint_node", context=context, cli_args=cli_args)
         self.declare_parameter(
