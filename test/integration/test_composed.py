@@ -1,4 +1,4 @@
-"""``fly --composed`` runs the same nodes in one process: the messages must be the multi-process run's."""
+"""The layouts of ``fly`` run the same nodes: every layout must give the same messages."""
 
 from __future__ import annotations
 
@@ -26,18 +26,24 @@ def fly(out: Path, *extra: str) -> dict[str, object]:
     return summary
 
 
-def test_composed_gives_the_multi_process_messages_byte_for_byte(tmp_path: Path) -> None:
-    separate = fly(tmp_path / "separate")
-    fresh_domain()  # the second run must not see the first one's endpoints while their leases last
-    composed = fly(tmp_path / "composed", "--composed")
-    assert separate["composed"] is False and composed["composed"] is True
-    assert composed["node_exit_codes"] == {"sim_node": 0, "filter_node": 0, "pid_node": 0, "setpoint_node": 0}
-    assert (tmp_path / "composed" / "params.yaml").is_file()
-    assert not (tmp_path / "composed" / "logs").exists()  # one process: its output is fly's
-    a, b = topic_digests(tmp_path / "separate" / "bag"), topic_digests(tmp_path / "composed" / "bag")
+def test_every_layout_gives_the_same_messages_byte_for_byte(tmp_path: Path) -> None:
+    """One process per node over DDS, every node in fly's process over DDS, and the default:
+    every node in fly's process on the intra-process path."""
+    isolated = fly(tmp_path / "isolated", "--isolated")
+    fresh_domain()  # a run must not see the previous one's endpoints while their leases last
+    over_dds = fly(tmp_path / "over_dds", "--no-intra-process")
+    fresh_domain()
+    intra = fly(tmp_path / "intra")
+    assert (isolated["layout"], over_dds["layout"], intra["layout"]) == ("isolated", "composed", "composed")
+    assert (isolated["intra_process"], over_dds["intra_process"], intra["intra_process"]) == (False, False, True)
+    assert intra["node_exit_codes"] == {"sim_node": 0, "filter_node": 0, "pid_node": 0, "setpoint_node": 0}
+    assert (tmp_path / "intra" / "params.yaml").is_file()
+    assert not (tmp_path / "intra" / "logs").exists()  # one process: its output is fly's
+    a = topic_digests(tmp_path / "isolated" / "bag")
     assert len(a) == 7
-    assert a == b
-    assert composed["steps"] == separate["steps"] == 2 * 500 + 1
+    assert topic_digests(tmp_path / "over_dds" / "bag") == a
+    assert topic_digests(tmp_path / "intra" / "bag") == a
+    assert intra["steps"] == over_dds["steps"] == isolated["steps"] == 2 * 500 + 1
 
 
 def test_ctrl_c_stops_a_composed_run_and_keeps_every_message(tmp_path: Path) -> None:

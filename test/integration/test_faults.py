@@ -35,7 +35,8 @@ def runs() -> Iterator[list[FlyRun]]:
 
 
 def start(runs: list[FlyRun], out: Path, *args: str) -> FlyRun:
-    run = FlyRun(out, args).start()
+    # One process per node: a fault here is a process that stalls, dies or is interrupted.
+    run = FlyRun(out, ("--isolated", *args)).start()
     runs.append(run)
     return run
 

@@ -69,7 +69,7 @@ def fly_to_end(*args: str, out: Path, timeout: float = 600) -> tuple[int, str, s
 
 
 def test_fly_writes_a_summary(tmp_path: Path) -> None:
-    code, out, err = fly_to_end("--duration", "2.5", out=tmp_path, timeout=600)
+    code, out, err = fly_to_end("--duration", "2.5", "--isolated", out=tmp_path, timeout=600)
     assert code == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == 2.5 * 500 + 1, summary["messages"]
@@ -81,6 +81,7 @@ def test_fly_writes_a_summary(tmp_path: Path) -> None:
     assert summary["real_time_factor"] > 0.0
     assert "real time" in out
     assert "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in err
+    assert summary["layout"] == "isolated" and summary["intra_process"] is False
     assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == [
         "filter_node.log",
         "pid_node.log",
@@ -95,14 +96,20 @@ def test_fly_writes_a_summary(tmp_path: Path) -> None:
 
 def published_counts(sim_log: Path) -> dict[str, int]:
     """The simulator's own account of what it published (its last log line of the run)."""
-    match = re.search(r"published (\{.*\})", sim_log.read_text())
-    assert match, sim_log.read_text()
+    return published_counts_in(sim_log.read_text())
+
+
+def published_counts_in(text: str) -> dict[str, int]:
+    match = re.search(r"published (\{.*\})", text)
+    assert match, text
     counts = ast.literal_eval(match.group(1))  # a dict literal the simulator wrote; never eval
     return {("/" + k.lstrip("/")): int(v) for k, v in counts.items()}
 
 
-def test_fly_records_every_message_published(tmp_path: Path) -> None:
-    code, _, err = fly_to_end("--duration", "2", "--no-plot", out=tmp_path, timeout=600)
+@pytest.mark.parametrize("layout", ["--isolated", "--composed"])
+def test_fly_records_every_message_published(tmp_path: Path, layout: str) -> None:
+    """Over DDS (isolated) and on the intra-process path (composed, the default) alike."""
+    code, _, err = fly_to_end("--duration", "2", "--no-plot", layout, out=tmp_path, timeout=600)
     assert code == 0, err
     # Read back with the independent mcap library, not our code path.
     from mcap.reader import make_reader
@@ -119,7 +126,9 @@ def test_fly_records_every_message_published(tmp_path: Path) -> None:
             stamps.setdefault(channel.topic, set()).add(stamp.sec * 10**9 + stamp.nanosec)
             if channel.topic == "/odom" and first_odom is None:
                 first_odom = msg
-    published = published_counts(tmp_path / "logs" / "sim_node.log")
+    sim_log = tmp_path / "logs" / "sim_node.log"
+    # Composed, the simulator logs to fly's stderr.
+    published = published_counts(sim_log) if layout == "--isolated" else published_counts_in(err)
     assert published["/odom"] >= 1001
     for topic, n in published.items():
         assert counts.get(topic, 0) == n, (topic, counts, published)  # lockstep: nothing lost, re-sends included
@@ -160,7 +169,7 @@ def node_pid(fly_pid: int, module: str) -> int | None:
 
 
 def test_fly_names_the_node_that_died(tmp_path: Path) -> None:
-    proc = fly("--duration", "600", out=tmp_path)
+    proc = fly("--duration", "600", "--isolated", out=tmp_path)
     try:
         wait_for(lambda: node_pid(proc.pid, "quad_controller.pid_node") is not None, timeout=60, what="pid_node")
         log = tmp_path / "logs" / "sim_node.log"
@@ -181,7 +190,7 @@ def test_fly_names_the_node_that_died(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_stops_every_process(tmp_path: Path) -> None:
-    proc = fly("--duration", "600", out=tmp_path)
+    proc = fly("--duration", "600", "--isolated", out=tmp_path)
     try:
         wait_for(lambda: len(descendants(proc.pid)) >= 4, timeout=60, what="the four node processes")
         # Let it fly a little, then interrupt as a terminal would.

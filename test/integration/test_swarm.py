@@ -51,7 +51,7 @@ def fly(out: Path, *extra: str) -> Swarm:
 @pytest.fixture(scope="module")
 def swarm(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Swarm]:
     fresh_domain()
-    yield fly(tmp_path_factory.mktemp("swarm"))
+    yield fly(tmp_path_factory.mktemp("swarm"), "--isolated")
 
 
 def test_every_vehicle_has_its_own_chain_and_all_ended_cleanly(swarm: Swarm) -> None:
@@ -111,8 +111,10 @@ def test_no_command_went_to_the_other_vehicle(swarm: Swarm) -> None:
 
 
 def test_composed_gives_the_same_messages_for_every_vehicle(swarm: Swarm, tmp_path: Path) -> None:
+    """The default layout (every node in fly's process, intra-process) against one process per node."""
     fresh_domain()  # not to meet the first run's endpoints while their leases last
-    composed = fly(tmp_path / "composed", "--composed")
+    composed = fly(tmp_path / "composed")
+    assert composed.summary["layout"] == "composed" and composed.summary["intra_process"] is True
     a, b = topic_digests(swarm.out / "bag"), topic_digests(composed.out / "bag")
     assert {"/quad0/odom", "/quad1/odom", "/quad0/command/motor_speed", "/quad1/command/motor_speed"} <= set(a)
     assert a == b

@@ -33,7 +33,7 @@ class Fleet(Protocol):
         """Ground truth of every vehicle at time_ns."""
         ...
 
-    def step(self, commands: Sequence[np.ndarray]) -> list[SensorFrame]:
+    def step(self, commands: Sequence[np.ndarray | Sequence[float]]) -> list[SensorFrame]:
         """Hold each vehicle's command for one sensor period; SimError on a bad one or a diverged state."""
         ...
 
@@ -62,7 +62,7 @@ class OneVehicle:
     def states(self) -> list[RigidBodyState]:
         return [self.sim.state]
 
-    def step(self, commands: Sequence[np.ndarray]) -> list[SensorFrame]:
+    def step(self, commands: Sequence[np.ndarray | Sequence[float]]) -> list[SensorFrame]:
         (command,) = commands
         return [self.sim.step(command)]
 

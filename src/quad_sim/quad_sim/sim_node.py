@@ -20,12 +20,12 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import Executor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.events import EventLevel, event_msg
+from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
@@ -58,7 +58,7 @@ from .vehicle_events import CollisionDetector, EventDetector, VehicleEvent
 STREAMS_PER_VEHICLE = 4
 
 
-class SimNode(Node):
+class SimNode(ComposableNode):
     def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
         super().__init__("sim_node", context=context, cli_args=cli_args)
         for name, param in PARAMETERS.items():

@@ -7,7 +7,7 @@ and its commands come on quad<i>/command/motor_speed. /clock and sim/events stay
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -82,7 +82,8 @@ class VehicleLink:
         self.namespace = namespace
         self.vehicle = vehicle
         self.names = vehicle.rotor_names
-        self.command = initial_command  # held until told otherwise
+        # Held until told otherwise; rad/s, one per rotor (what Simulator.step takes).
+        self.command: Sequence[float] | np.ndarray = initial_command
         self.answered_ns = -1
         self.newest_command_ns = -1  # free-running: the newest stamp applied, to refuse older ones
         self.controller_lost = False  # latched once on_timeout is hold or motors_off
@@ -122,7 +123,7 @@ class VehicleLink:
             self._warn("lost", f"command stamped {stamp_ns} ns ignored: the controller timed out earlier")
             return
         try:
-            _, speeds = conversions.read_speeds(msg, self.names)
+            _, speeds = conversions.speeds_values(msg, self.names)
         except MessageError as exc:
             # Rejected, last valid command held. In lockstep the answer still
             # counts, so a controller that misbehaves does not also stall the run.
@@ -140,7 +141,7 @@ class VehicleLink:
         if not self._lockstep and stamp_ns < self.newest_command_ns:
             self._warn("order", f"command stamped {stamp_ns} ns is older than one applied already: ignored")
             return
-        if (speeds > self.vehicle.max_speed).any():
+        if max(speeds) > self.vehicle.max_speed:
             self._warn("clamped", f"command above max_speed {self.vehicle.max_speed:.1f} rad/s: clamped")
         self.command = speeds  # the motor model clamps into [min_speed, max_speed]
         self.newest_command_ns = stamp_ns
@@ -154,13 +155,15 @@ class VehicleLink:
 
     # -- publishing ---------------------------------------------------------------
 
+    # The frame's arrays go in as lists: one tolist() is cheaper than indexing numpy per element.
+
     def send_imu(self, frame: SensorFrame) -> None:
         imu = frame.imu
         self.imu.send(
             conversions.imu_msg(
                 stamp_ns=frame.stamp_ns,
-                angular_velocity=imu.angular_velocity,
-                linear_acceleration=imu.linear_acceleration,
+                angular_velocity=imu.angular_velocity.tolist(),
+                linear_acceleration=imu.linear_acceleration.tolist(),
             )
         )
 
@@ -169,13 +172,15 @@ class VehicleLink:
         self.odom.send(
             conversions.odometry_msg(
                 stamp_ns=frame.stamp_ns,
-                position=odom.position,
-                orientation=odom.orientation,
-                linear_velocity=odom.linear_velocity,
-                angular_velocity=odom.angular_velocity,
+                position=odom.position.tolist(),
+                orientation=odom.orientation.tolist(),
+                linear_velocity=odom.linear_velocity.tolist(),
+                angular_velocity=odom.angular_velocity.tolist(),
             )
         )
-        self.speeds.send(conversions.speeds_msg(stamp_ns=frame.stamp_ns, names=self.names, speeds=frame.motor_speeds))
+        self.speeds.send(
+            conversions.speeds_msg(stamp_ns=frame.stamp_ns, names=self.names, speeds=frame.motor_speeds.tolist())
+        )
 
     def add_gps(self, gps: Gps) -> None:
         fix_ch = Channel(self._node, contract.GPS_FIX, self._ledger, self.namespace)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .errors import SimConfigError
-from .state import RigidBodyState
+from .state import RigidBodyState, rotation_entries
 
 if TYPE_CHECKING:
     from quad_msgs_bridge.vehicle import VehicleParams
@@ -141,9 +141,13 @@ class EventDetector:
     def update(self, stamp_ns: int, state: RigidBodyState) -> list[VehicleEvent]:
         """Events that start at this state (at most one of each kind per reset), CRASH first."""
         events: list[VehicleEvent] = []
-        height = lowest_point_height(state, self._body_size)
+        # lowest_point_height and tilt_angle in plain floats, from one set of rotation
+        # entries (the same arithmetic: this runs on every step of every vehicle).
+        r = rotation_entries(*state.orientation.tolist())
+        sx, sy, sz = self._body_size
+        height = float(state.position[2]) - (abs(r[6]) * 0.5 * sx + abs(r[7]) * 0.5 * sy + abs(r[8]) * 0.5 * sz)
         in_contact = height <= CONTACT_TOLERANCE  # False for NaN: a diverged state is no contact
-        speed = math.hypot(*(float(v) for v in state.linear_velocity))  # hypot: no overflow at huge speeds
+        speed = math.hypot(*state.linear_velocity.tolist())  # hypot: no overflow at huge speeds
         limits = self._limits
         if in_contact and not self._in_contact and EventKind.CRASH not in self._reported:
             # "Just before" contact is the previous update: by the first frame in contact the
@@ -155,7 +159,7 @@ class EventDetector:
             impact_speed = speed if self._speed is None else max(self._speed, speed)
             if impact_speed > limits.crash_speed:
                 events.append(self._crash(stamp_ns, impact_speed, height))
-        tilt = tilt_angle(state)
+        tilt = math.atan2(math.hypot(r[2], r[5]), r[8])
         if tilt > limits.flip_tilt and EventKind.FLIP not in self._reported:
             events.append(self._flip(stamp_ns, tilt))
         self._in_contact = in_contact

@@ -23,6 +23,7 @@ from rclpy.signals import SignalHandlerOptions
 from quad_controller.scenario import Scenario, load_scenario
 from quad_msgs_bridge import contract
 from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.intra import IntraProcess, IntraProcessExecutor
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
@@ -134,10 +135,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
     parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
-    parser.add_argument(
+    layout = parser.add_mutually_exclusive_group()
+    layout.add_argument(
         "--composed",
         action="store_true",
-        help="run every node in this process on one executor (same nodes, parameters and topics)",
+        help="every node in this process on one executor, talking intra-process (the default)",
+    )
+    layout.add_argument(
+        "--isolated",
+        action="store_true",
+        help="one process per node, talking over DDS (for swapping a node, or watching one with its own log)",
+    )
+    parser.add_argument(
+        "--no-intra-process",
+        action="store_true",
+        help="composed, but every message still goes through DDS (to compare the two paths)",
     )
     parser.add_argument(
         "--vehicles",
@@ -266,15 +278,22 @@ def _fly(
         args,
         force=True,
     )
+    composed = not args.isolated
+    intra = composed and not args.no_intra_process
     ros_args = ["quadsim"]
-    if args.composed:
+    if composed:
         # One section per node, as ros2 launch hands out parameters; kept with the run.
         ros_args += ["--ros-args", "--params-file", str(write_params_file(specs, out / "params.yaml"))]
     rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-    monitor = Monitor(namespaces=vehicle_namespaces(args.vehicles))
+    if intra:
+        IntraProcess.enable(rclpy.get_default_context())  # before any node: they join it at creation
+    # On the intra-process path the monitor takes message objects; over DDS it keeps the bytes.
+    monitor = Monitor(namespaces=vehicle_namespaces(args.vehicles), raw=not intra)
     # Composed, the chain's own nodes share this executor: QUADSIM_EXECUTOR picks it (as for a node).
-    kind = ExecutorKind(os.environ.get("QUADSIM_EXECUTOR", "events")) if args.composed else ExecutorKind.SINGLE_THREADED
+    kind = ExecutorKind(os.environ.get("QUADSIM_EXECUTOR", "events")) if composed else ExecutorKind.SINGLE_THREADED
     executor = make_executor(kind)
+    if intra:
+        executor = IntraProcessExecutor(executor)
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
     recorder = None if args.no_record else Recorder(monitor, out / "bag", log=None)
@@ -283,7 +302,7 @@ def _fly(
         return monitor.received + (recorder.message_count if recorder is not None else 0)
 
     outcome = Outcome()
-    graph = None if args.composed else Graph(specs, log_dir=out / "logs")
+    graph = None if composed else Graph(specs, log_dir=out / "logs")
     started = time.monotonic()
     try:
         if graph is None:
@@ -323,7 +342,9 @@ def _fly(
         "failure": str(outcome.failure) if outcome.failure else None,
         "stall": outcome.stall.describe() if outcome.stall else None,
         "events": [{"stamp": e.stamp_ns / 1e9, "name": e.name, "message": e.message} for e in monitor.events],
-        "composed": bool(args.composed),
+        "composed": composed,
+        "layout": "composed" if composed else "isolated",
+        "intra_process": intra,
         "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},

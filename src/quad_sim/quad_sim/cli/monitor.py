@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 from rclpy.context import Context
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import MessageError
 from quad_msgs_bridge.events import EventReading, read_event
+from quad_msgs_bridge.intra import ComposableNode
 
 
 @dataclass
@@ -66,7 +66,7 @@ class Record:
     events: list[EventReading] = field(default_factory=list)  # sim/events, in arrival order
 
 
-class Monitor(Node):
+class Monitor(ComposableNode):
     """Keeps the serialized messages while the run goes and decodes them when asked.
 
     Subscribing raw keeps deserialisation out of the run: the observer shares
@@ -75,8 +75,16 @@ class Monitor(Node):
     """
 
     def __init__(
-        self, name: str = "quadsim_monitor", *, context: Context | None = None, namespaces: Sequence[str] = ("",)
+        self,
+        name: str = "quadsim_monitor",
+        *,
+        context: Context | None = None,
+        namespaces: Sequence[str] = ("",),
+        raw: bool = True,
     ) -> None:
+        """``raw``: keep serialized messages and decode them when asked (a monitor in its own
+        process, over DDS); False: take message objects and keep their rows at once (a monitor
+        on the intra-process path, where serialising for it would be the dearer way)."""
         super().__init__(name, context=context)
         if not namespaces:
             raise ValueError("a monitor needs at least one vehicle namespace ('' for the lone vehicle)")
@@ -102,8 +110,11 @@ class Monitor(Node):
                 (contract.SETPOINT, _on_setpoint),
             ):
                 name = f"{ns}/{topic.name}" if ns else topic.name
-                keep = self._keep(record, handler, topic.msg_type)
-                self.create_subscription(topic.msg_type, name, keep, contract.OBSERVER, raw=True)
+                if raw:
+                    keep = self._keep(record, handler, topic.msg_type)
+                    self.create_subscription(topic.msg_type, name, keep, contract.OBSERVER, raw=True)
+                else:
+                    self.create_subscription(topic.msg_type, name, _at_once(record, handler), contract.OBSERVER)
 
     def _keep(self, record: Record, handler: Callable[[Record, Any], None], msg_type: Any) -> Callable[[bytes], None]:
         pending = self._pending
@@ -165,6 +176,13 @@ class Monitor(Node):
             self._record.events.append(read_event(msg))
         except MessageError as exc:
             self.get_logger().warning(f"{contract.EVENTS.name}: {exc}")
+
+
+def _at_once(record: Record, handler: Callable[[Record, Any], None]) -> Callable[[Any], None]:
+    def keep(msg: Any) -> None:
+        handler(record, msg)
+
+    return keep
 
 
 def _on_odom(record: Record, msg: object) -> None:
