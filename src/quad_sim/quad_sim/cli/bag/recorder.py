@@ -37,6 +37,7 @@ from rosbags.typesys.store import Typestore
 from quad_msgs_bridge import contract
 
 from ..nodehelper import message_type
+from .mcap_append import Appender
 
 DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
 
@@ -158,6 +159,8 @@ class Recorder:
         self._writer = Writer(self.out_dir, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.set_custom_data("recorder", "quadsim bag record")
         self._writer.open()
+        self._append = Appender(self._writer).append
+        self._wall_stamps = self._wall_clock()
 
         self._timer: Timer | None = None
         self.poll_topics()
@@ -177,6 +180,7 @@ class Recorder:
         """Subscribe to the wanted topics that appeared since the last call; returns their names."""
         if self._closed:
             return []
+        self._wall_stamps = self._wall_clock()  # use_sim_time may have changed meanwhile
         added: list[str] = []
         for name, types in self.node.get_topic_names_and_types():
             if name in self._topics or name in self.exclude or not types:
@@ -240,12 +244,23 @@ class Recorder:
 
     # -- writing --------------------------------------------------------------------------
 
+    def _wall_clock(self) -> bool:
+        """Whether the node's clock reads wall time now (not sim time): then time.time_ns() is its reading.
+
+        Clock.now() costs about 5 us, as much as writing the message; a ROS-time
+        clock without an active override and a system clock both read CLOCK_REALTIME.
+        """
+        clock = self._clock
+        if clock.clock_type == ClockType.SYSTEM_TIME:
+            return True
+        return clock.clock_type == ClockType.ROS_TIME and not clock.ros_time_is_active  # type: ignore[attr-defined]
+
     def _write(self, name: str, connection: Any, data: bytes) -> None:
-        stamp = self._clock.now().nanoseconds
+        stamp = time.time_ns() if self._wall_stamps else self._clock.now().nanoseconds
         with self._lock:
             if self._closed:
                 return
-            self._writer.write(connection, stamp, data)
+            self._append(connection, stamp, data)
             self.counts[name] += 1
             now = time.monotonic()
             if now - self._last_chunk >= CHUNK_PERIOD:
