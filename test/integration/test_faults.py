@@ -201,3 +201,28 @@ def test_killing_fly_leaves_no_orphans(runs: list[FlyRun], tmp_path: Path) -> No
     run.proc.communicate()
     # Each node notices its parent is gone and ends itself.
     assert_nothing_left(run)
+
+
+def test_a_start_up_that_cannot_complete_ends_fly_with_its_status(runs: list[FlyRun], tmp_path: Path) -> None:
+    """A node that never subscribes (SIGSTOPped before its Python is up): fly ends, names it, keeps a summary."""
+    run = start(runs, tmp_path, "--duration", "5", "--no-plot", "--startup-timeout", "3")
+    started = time.monotonic()
+
+    def stopped() -> bool:
+        pid = run.node_pid("quad_controller.pid_node")
+        if pid is None:
+            return False
+        os.kill(pid, signal.SIGSTOP)  # a few ms after fly started it: long before it imports rclpy
+        return True
+
+    wait_for(stopped, timeout=GUARD, what="the pid_node process", poll=0.002)
+    assert run.wait(GUARD) == 5, run.stderr
+    # The bound is the feature under test: the start-up timeout and a few seconds to stop the others.
+    assert time.monotonic() - started < 3.0 + 30.0
+    assert "start-up: only 2 of 3 subscribers of odom appeared within 3 s (startup_timeout)" in run.stderr
+    assert "Traceback" not in run.stderr
+    summary = run.summary()
+    assert summary["status"] == "startup_timeout"
+    assert summary["node_exit_codes"]["sim_node"] == 5
+    assert "summary_error" in summary  # no step was flown
+    assert_nothing_left(run)

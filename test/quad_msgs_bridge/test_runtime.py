@@ -43,8 +43,15 @@ def test_is_idempotent() -> None:
 
 
 def test_exit_codes_are_distinct() -> None:
-    codes = (runtime.EXIT_OK, runtime.EXIT_ERROR, runtime.EXIT_CONFIG, runtime.EXIT_LOCKSTEP_TIMEOUT)
-    assert codes == (0, 1, 2, 3)
+    codes = (
+        runtime.EXIT_OK,
+        runtime.EXIT_ERROR,
+        runtime.EXIT_CONFIG,
+        runtime.EXIT_LOCKSTEP_TIMEOUT,
+        runtime.EXIT_VEHICLE_EVENT,
+        runtime.EXIT_STARTUP,
+    )
+    assert codes == (0, 1, 2, 3, 4, 5)
 
 
 def test_run_failed_carries_its_code() -> None:

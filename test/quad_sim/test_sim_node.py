@@ -202,3 +202,22 @@ def test_an_invalid_live_change_is_refused_with_a_reason(
 def test_a_wrong_type_is_refused_by_rclpy(lockstep: SimNode) -> None:
     ok, why = set_one(lockstep, "crash_speed", "fast")
     assert not ok and "Wrong parameter type" in why
+
+
+class IdleExecutor:
+    """What the start-up wait spins: nobody subscribes."""
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        pass
+
+
+def test_a_reader_that_never_appears_ends_the_start_up_with_its_own_code(monkeypatch: pytest.MonkeyPatch) -> None:
+    from quad_msgs_bridge.runtime import EXIT_STARTUP, RunFailed
+
+    for node in make_node("wait_for_subscribers:=2", "startup_timeout:=0.2", "resend_period:=0.05"):
+        monkeypatch.setattr(node, "_running", lambda: True)  # its own context, not rclpy's default one
+        with pytest.raises(RunFailed, match=r"^start-up: only 0 of 2 subscribers of odom appeared within 0\.2 s") as e:
+            node.run(IdleExecutor())  # type: ignore[arg-type]
+        assert e.value.code == EXIT_STARTUP
+        assert node.published["odom"] >= 2  # step 0 was re-sent while it waited
+        assert node.cost["steps"] == 0

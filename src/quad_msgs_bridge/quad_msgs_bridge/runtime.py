@@ -36,6 +36,7 @@ EXIT_ERROR = 1
 EXIT_CONFIG = 2
 EXIT_LOCKSTEP_TIMEOUT = 3
 EXIT_VEHICLE_EVENT = 4  # the run ended on a crash or flip (the simulator's end_on)
+EXIT_STARTUP = 5  # the run could not start: a reader it waits for never appeared
 
 
 def localhost_default(env: MutableMapping[str, str] = os.environ) -> None:

@@ -29,6 +29,7 @@ from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
+    EXIT_STARTUP,
     EXIT_VEHICLE_EVENT,
     RateLimitedLog,
     RunFailed,
@@ -362,9 +363,9 @@ class SimNode(ComposableNode):
         if not done:
             short = fewest()
             raise RunFailed(
-                f"only {short.publisher.get_subscription_count()} of {self.wait_for_subscribers} subscribers "
-                f"of {short.name} appeared within {self.startup_timeout:g} s",
-                EXIT_LOCKSTEP_TIMEOUT,
+                f"start-up: only {short.publisher.get_subscription_count()} of {self.wait_for_subscribers} "
+                f"subscribers of {short.name} appeared within {self.startup_timeout:g} s (startup_timeout)",
+                EXIT_STARTUP,
             )
 
     def _wait_for_answers(self, executor: Executor, stamp_ns: int, frames: list[SensorFrame]) -> None:

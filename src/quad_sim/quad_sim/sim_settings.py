@@ -92,7 +92,7 @@ PARAMETERS: dict[str, Param] = {
     "initial_position": Param([0.0, 0.0, 0.0], "[x, y, z] m of the body origin in odom; z = 0 rests on the ground"),
     "initial_rotor_speed": Param(0.0, "rad/s of every rotor at t = 0; below the idle speed means idle"),
     "wait_for_subscribers": Param(0, "before the first step, wait until odom has this many subscribers"),
-    "startup_timeout": Param(30.0, "wall s to wait for wait_for_subscribers before giving up (exit 3)"),
+    "startup_timeout": Param(30.0, "wall s to wait for wait_for_subscribers before giving up (exit 5)"),
     "duration": Param(0.0, "sim seconds to run, then exit 0; 0 runs until stopped"),
     "gui": Param(False, "open the PyBullet GUI (needs a display)"),
     "seed": Param(0, "seed of the sensor noise generator"),

@@ -28,6 +28,7 @@ from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
     EXIT_OK,
+    EXIT_STARTUP,
     EXIT_VEHICLE_EVENT,
     ExecutorKind,
     localhost_default,
@@ -42,12 +43,15 @@ from .bag.recorder import Recorder
 from .composed import ComposedGraph, write_params_file
 from .diagnose import Stall, find_stall, unseen_answer
 from .errors import CliError
-from .graph import Graph, NodeSpec
+from .graph import Graph, NodeSpec, Running
 from .interrupt import CtrlC
 from .monitor import Monitor
 from .summary import Summary, summarize
 
 SENSOR_RATE = 500.0
+STARTUP = "startup_timeout"  # summary.json's status when the run could not start
+# Wall s beyond --startup-timeout before fly gives up on a simulator that never began a step.
+STARTUP_GRACE = 10.0
 RUN_WIDE = ("steps", "sim_time", "wall_time", "real_time_factor")  # Summary fields shared by every vehicle
 
 
@@ -127,6 +131,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params-file", default="", help="vehicle file (default: the Hummingbird)")
     parser.add_argument("--lockstep-timeout", type=_positive_float, default=20.0, help="wall seconds (default 20)")
     parser.add_argument(
+        "--startup-timeout",
+        type=_positive_float,
+        default=30.0,
+        metavar="S",
+        help="wall seconds for every node to appear before the first step (default 30); then fly ends with 5",
+    )
+    parser.add_argument(
         "--on-timeout",
         choices=[p.value for p in TimeoutPolicy],
         default=TimeoutPolicy.STOP.value,
@@ -186,6 +197,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         **common,
         "lockstep": lockstep,
         "lockstep_timeout": float(args.lockstep_timeout),
+        "startup_timeout": float(args.startup_timeout),
         "on_timeout": str(args.on_timeout),
         "end_on": ",".join(scenario.end_on) or "none",
         "real_time_factor": float(args.realtime or 1.0),
@@ -406,8 +418,10 @@ def _watch(
     ctrl_c: CtrlC,
 ) -> None:
     """Spin the monitor until the simulator ends its run; raise CliError when a node dies or the run fails."""
-    last_check = last_print = time.monotonic()
+    started = last_check = last_print = time.monotonic()
     sim = graph.get("sim_node")
+    # The simulator bounds its own start-up wait; this bounds a simulator that never gets there.
+    startup_deadline = started + args.startup_timeout + STARTUP_GRACE
     while True:
         ctrl_c.check()
         executor.spin_once(timeout_sec=0.05)
@@ -417,6 +431,16 @@ def _watch(
         last_check = now
         _report_events(monitor, args, outcome)
         code = sim.process.poll()
+        if code == EXIT_STARTUP:
+            raise CliError(_last_line(sim, "start-up:") or "sim_node: start-up did not complete", code, status=STARTUP)
+        if code is None and now > startup_deadline and monitor.sim_time == 0.0:
+            raise CliError(
+                f"start-up did not complete: no step from sim_node within {args.startup_timeout + STARTUP_GRACE:g} s "
+                f"(--startup-timeout {args.startup_timeout:g}); {_not_in_graph(graph, monitor)}; "
+                f"last lines of {sim.log_path}:\n{sim.tail(5)}",
+                EXIT_STARTUP,
+                status=STARTUP,
+            )
         if code in (EXIT_OK, EXIT_LOCKSTEP_TIMEOUT, EXIT_VEHICLE_EVENT):
             # The simulator ended the run itself and flushed: everything it sent is on its way.
             _drain(executor, received)
@@ -436,6 +460,22 @@ def _watch(
             last_print = now
             graph.sample_memory()
             _progress(monitor, duration, args)
+
+
+def _not_in_graph(graph: Graph, monitor: Monitor) -> str:
+    """Which of the run's nodes the graph does not show yet (what a start-up is waiting for)."""
+    seen = {f"{ns.rstrip('/')}/{name}".lstrip("/") for name, ns in monitor.get_node_names_and_namespaces()}
+    missing = [r.spec.key for r in graph.running if r.spec.key not in seen]
+    if not missing:
+        return "every node is in the graph"
+    shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
+    return f"{len(missing)} of {len(graph.running)} nodes not in the graph yet: {shown}"
+
+
+def _last_line(running: Running, marker: str) -> str:
+    """The last line of a node's log that holds ``marker``, from the marker on ('' if none)."""
+    lines = [line for line in running.tail(50).splitlines() if marker in line]
+    return lines[-1][lines[-1].index(marker) :] if lines else ""
 
 
 def _peak_memory(graph: Graph | None) -> dict[str, float]:
@@ -486,6 +526,8 @@ def _fly_composed(
         monitor.destroy_timer(timer)
     _progress(monitor, duration, args, end="\n")
     _report_events(monitor, args, outcome)
+    if result.code == EXIT_STARTUP:
+        raise CliError(result.message, EXIT_STARTUP, status=STARTUP)
     _sim_ended(result.code, monitor, outcome)
     if result.code != EXIT_OK:
         raise CliError(f"sim_node ended with code {result.code}: {result.message}", 1, status="node_died")
