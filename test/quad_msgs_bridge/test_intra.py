@@ -394,3 +394,26 @@ def test_time_sources_follow_clock_from_one_fan_out() -> None:
         assert others[0].get_clock().now().nanoseconds > 1_000_000_000_000_000_000  # wall time again
     finally:
         g.close()
+
+
+def test_once_a_reader_outside_listened_dds_gets_every_message(graph: Graph, outside: Outside) -> None:
+    """So a transient-local reader that joins later gets a tail without holes, as from a DDS-only publisher."""
+    a = graph.node("a")
+    pub = a.create_publisher(Int32, "n", LATCHED)
+    assert isinstance(pub, IntraPublisher)
+    first: list[int] = []
+    sub = outside.node.create_subscription(Int32, "/n", lambda m: first.append(m.data), RELIABLE)
+    wait_until(lambda: pub.outside_readers() == 1, graph.spin, what="the first outside reader")
+    for i in range(5):
+        pub.publish(Int32(data=i))
+    wait_until(lambda: len(first) == 5, outside.spin, what="the first reader's messages")
+    outside.node.destroy_subscription(sub)
+    wait_until(lambda: pub.outside_readers() == 0, graph.spin, what="the first reader to go")
+    for i in range(5, 10):
+        pub.publish(Int32(data=i))  # nobody outside listens: written all the same
+    late: list[int] = []
+    outside.node.create_subscription(Int32, "/n", lambda m: late.append(m.data), LATCHED)
+    wait_until(lambda: len(late) == 10, outside.spin, what="the late reader's history")
+    pub.publish(Int32(data=10))
+    wait_until(lambda: len(late) == 11, outside.spin, what="the late reader's live message")
+    assert late == list(range(11))

@@ -37,6 +37,7 @@ class IntraPublisher(Publisher):
     _ready: deque[LocalSubscription]
     _matched: list[LocalSubscription]
     _twins: int
+    _to_dds: bool
     _history: deque[Any] | None
     _encode: Callable[[Any], bytes]
 
@@ -47,6 +48,7 @@ class IntraPublisher(Publisher):
         self._ready = intra.ready
         self._matched = []
         self._twins = 0
+        self._to_dds = False
         # Transient local: what a local subscription that joins late is given first, as DDS would.
         transient = self.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
         self._history = deque(maxlen=queue_depth(self.qos_profile)) if transient else None
@@ -97,7 +99,11 @@ class IntraPublisher(Publisher):
                 ready.append(sub)
         # The handle's own count (DDS matched readers): Publisher.get_subscription_count's
         # context manager would triple the cost of this check, made on every publish.
-        if self.handle.get_subscription_count() > self._twins:
+        # Once a reader outside was matched, DDS gets every message for the rest of the run:
+        # a transient-local writer's history with holes in it would hand the next reader
+        # that joins the messages of an earlier episode first.
+        if self._to_dds or self.handle.get_subscription_count() > self._twins:
+            self._to_dds = True
             # A reader outside the process (or a plain rclpy node in it): DDS, with the same bytes.
             if data is None:
                 data = self._serialize(msg)

@@ -7,8 +7,9 @@ subscription of the same context, through one FIFO that an
 :class:`~quad_msgs_bridge.intra.executor.IntraProcessExecutor` drains on its own
 thread, in publish order. DDS is still there for everyone else: every endpoint
 keeps its DDS twin (so outside tools discover it and outside publishers reach
-it), and a publisher writes to DDS only while a reader outside the process is
-matched. docs/intra-process.md has the rules and their reasons.
+it), and a publisher writes to DDS from the moment a reader outside the
+process is first matched (then for good, so its transient-local history has no
+holes). docs/intra-process.md has the rules and their reasons.
 """
 
 from __future__ import annotations
