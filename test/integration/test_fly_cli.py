@@ -219,15 +219,46 @@ def _zombie(pid: int) -> bool:
         return True
 
 
-def test_fly_free_running_applies_commands_as_they_come(tmp_path: Path) -> None:
-    code, _, err = fly_to_end("--realtime", "--duration", "2", out=tmp_path, timeout=300)
+def scenario_flying_on(tmp_path: Path) -> Path:
+    """The paper's test with end_on: [] so that a crash does not end it: what the run ends on is not the point."""
+    from quad_msgs_bridge.paths import config_dir
+
+    path = tmp_path / "paper_to_the_end.yaml"
+    path.write_text((config_dir() / "scenarios" / "paper.yaml").read_text() + "\nend_on: []\n")
+    return path
+
+
+def test_fly_free_running_applies_commands_as_they_come_and_says_how_late(tmp_path: Path) -> None:
+    """At 1x; what holds whatever the machine's speed, and the flight's figures if it kept up."""
+    scenario = scenario_flying_on(tmp_path)
+    code, _, err = fly_to_end("--realtime", "--duration", "2", "--scenario", str(scenario), out=tmp_path, timeout=300)
     assert code == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["lockstep"] is False
+    assert summary["lockstep"] is False and summary["requested_real_time_factor"] == 1.0
     assert summary["steps"] == 2 * 500 + 1  # every step is still published, paced by the wall clock
     assert summary["clock_skipped_steps"] == 0
-    assert summary["altitude_rise_time"] is not None  # the controller closed the loop on the way up
     assert summary["nan_values"] == 0
+    late = summary["command_latency"]
+    assert 0 < late["commands"] <= summary["steps"]
+    assert late["commands"] + late["steps_without_command"] == summary["messages"]["clock"]["unique"]
+    assert 0.0 <= late["steps_median"] <= late["steps_p95"] <= late["steps_max"]
+    assert late["ms_median"] is not None and late["ms_median"] >= 0.0
+    if late["late_commands"] == 0 and late["steps_without_command"] < 20:
+        # The graph kept up: then the controller must have closed the loop on the way up.
+        assert summary["altitude_rise_time"] is not None
+
+
+def test_fly_free_running_that_cannot_keep_up_says_so(tmp_path: Path) -> None:
+    """50x real time over DDS, one process per node: no machine keeps up (a DDS hop alone is longer than a step)."""
+    scenario = scenario_flying_on(tmp_path)
+    args = ("--realtime", "50", "--isolated", "--duration", "2", "--no-plot", "--scenario", str(scenario))
+    code, _, err = fly_to_end(*args, out=tmp_path, timeout=300)
+    assert code == 0, err
+    assert "warning at" in err and "free-running falls behind:" in err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    late = summary["command_latency"]
+    assert late["steps_without_command"] > 0.5 * summary["steps"], late
+    assert summary["real_time_factor"] < 50.0
 
 
 def stamp_ns(stamp: object) -> int:

@@ -287,3 +287,28 @@ def test_nan_and_inf_values_are_counted() -> None:
     rec.estimate.rows[7][0] = math.nan  # the estimate is not counted
     s = summarize(rec, wall_time=1.0, sensor_period=PERIOD)
     assert s.nan_values == 2 + 1 + 4
+
+
+def test_command_latency_in_steps_and_ms() -> None:
+    from quad_sim.cli.summary import latency
+
+    # 10 commands: 8 on time, one 1 step late, one 3 steps late; one without a clock arrival time.
+    entries: list[tuple[int, float, float | None]] = [(i * PERIOD_NS, 0.0, 0.2) for i in range(8)]
+    entries += [(8 * PERIOD_NS, 1.0, 2.5), (9 * PERIOD_NS, 3.0, None)]
+    late = latency(entries, 12)
+    assert late is not None
+    assert (late.commands, late.late_commands, late.steps_without_command) == (10, 2, 2)
+    assert (late.steps_median, late.steps_max) == (0.0, 3.0)
+    assert late.steps_p95 == pytest.approx(np.percentile([0.0] * 8 + [1.0, 3.0], 95))
+    assert (late.ms_median, late.ms_max) == (0.2, 2.5)
+    assert latency([], 5) is None
+
+
+def test_the_summary_carries_the_latency_of_the_record() -> None:
+    rec, _, _ = build_record()
+    rec.latency.extend((stamp, 0.0, 0.1) for stamp in rec.command.stamps)
+    s = summarize(rec, wall_time=1.0, sensor_period=PERIOD)
+    assert s.command_latency is not None
+    assert s.command_latency.commands == len(rec.command.stamps)
+    assert s.command_latency.steps_without_command == len(rec.clock.stamps) - len(rec.command.stamps)
+    assert json.loads(json.dumps(s.to_dict()))["command_latency"]["late_commands"] == 0

@@ -49,6 +49,7 @@ from .monitor import Monitor
 from .summary import Summary, summarize
 
 SENSOR_RATE = 500.0
+BEHIND_WARNING_PERIOD = 5.0  # wall s between two "falls behind" warnings
 STARTUP = "startup_timeout"  # summary.json's status when the run could not start
 # Wall s beyond --startup-timeout before fly gives up on a simulator that never began a step.
 STARTUP_GRACE = 10.0
@@ -244,6 +245,15 @@ def _default_speed(scenario: Scenario) -> float:
 
 
 @dataclass
+class Pace:
+    """What the last check of a free-running run saw: for the warning when the graph falls behind."""
+
+    wall: float = -math.inf
+    sim: float = 0.0
+    warned: float = -math.inf  # monotonic s of the last warning
+
+
+@dataclass
 class Outcome:
     """How a run ended, for the exit code, the last lines and summary.json."""
 
@@ -252,6 +262,7 @@ class Outcome:
     stall: Stall | None = None  # a controller_timeout: who stopped answering
     reported: int = 0  # events printed so far
     node_codes: dict[str, int | None] = field(default_factory=dict)  # --composed: as processes would exit
+    pace: Pace = field(default_factory=Pace)  # free-running: see _falling_behind
 
     @property
     def status(self) -> str:
@@ -348,6 +359,7 @@ def _fly(
         "scenario": scenario.name,
         "duration": duration,
         "lockstep": args.realtime is None,
+        "requested_real_time_factor": args.realtime,
         "status": outcome.status,
         "startup_time": (monitor.first_wall - started) if monitor.first_wall else None,
         "interrupted": outcome.interrupted,
@@ -459,6 +471,7 @@ def _watch(
         if now - last_print >= 0.5:
             last_print = now
             graph.sample_memory()
+            _falling_behind(monitor, args, outcome)
             _progress(monitor, duration, args)
 
 
@@ -511,6 +524,7 @@ def _fly_composed(
 
     def report() -> None:
         _report_events(monitor, args, outcome)
+        _falling_behind(monitor, args, outcome)
         _progress(monitor, duration, args)
 
     timer = monitor.create_timer(0.5, report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
@@ -575,6 +589,42 @@ def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1
         executor.spin_once(timeout_sec=0.05)
         if received() != seen:
             seen, last = received(), time.monotonic()
+
+
+def _falling_behind(monitor: Monitor, args: argparse.Namespace, outcome: Outcome) -> None:
+    """Free-running: say so while flying when the loop loses the wall clock or the commands come late.
+
+    Three signs, over the time since the last check: the world runs slower than the factor
+    asked for, steps pass without a new command (the vehicle flies on an older one), or the
+    commands arrive a step or more after their step.
+    """
+    recent = monitor.recent_lateness()
+    pace, now, sim = outcome.pace, time.monotonic(), monitor.sim_time
+    last_wall, last_sim = pace.wall, pace.sim
+    pace.wall, pace.sim = now, sim
+    if args.realtime is None or sim <= last_sim or last_sim == 0.0:
+        return  # lockstep, nothing new, or a window that holds the start-up wait
+    factor = (sim - last_sim) / (now - last_wall)
+    steps = (sim - last_sim) * SENSOR_RATE * len(monitor.records)
+    without = max(0.0, 1.0 - len(recent) / steps) if steps else 0.0
+    late = sorted(e[1] for e in recent)
+    worst = late[-1] if late else 0.0
+    signs = []
+    if factor < 0.9 * args.realtime:
+        signs.append(f"the world runs at {factor:.2f}x real time of the {args.realtime:g}x asked")
+    if without > 0.1:
+        signs.append(f"{without:.0%} of steps get no new command (the vehicle flies on the one before)")
+    if late and late[len(late) // 2] >= 1.0:
+        signs.append(f"commands arrive up to {worst:.0f} steps after their step")
+    if not signs or now - pace.warned < BEHIND_WARNING_PERIOD:
+        return
+    pace.warned = now
+    _say(
+        f"\nwarning at {sim:.2f} s: free-running falls behind: {'; '.join(signs)}. "
+        "Lockstep (no --realtime) or a lower factor keeps up.",
+        args,
+        force=True,
+    )
 
 
 def _progress(monitor: Monitor, duration: float, args: argparse.Namespace, end: str = "") -> None:

@@ -9,7 +9,9 @@ shares the same clock and events.
 
 from __future__ import annotations
 
+import struct
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,6 +66,14 @@ class Record:
     setpoint: Series = field(default_factory=Series)  # z, qx qy qz qw
     clock_raw: list[int] = field(default_factory=list)  # every /clock message, re-sends included
     events: list[EventReading] = field(default_factory=list)  # sim/events, in arrival order
+    # Per command (the first of each stamp), as it arrived here: its stamp (ns), how many steps the
+    # newest /clock was past it, and the wall ms since that step's /clock arrived (None if unseen).
+    latency: list[tuple[int, float, float | None]] = field(default_factory=list)
+
+
+_STAMP = struct.Struct("<iI")
+# Steps whose /clock arrival is remembered: a command later than this is counted, without its ms.
+CLOCK_MEMORY = 5000
 
 
 class Monitor(ComposableNode):
@@ -89,6 +99,12 @@ class Monitor(ComposableNode):
         if not namespaces:
             raise ValueError("a monitor needs at least one vehicle namespace ('' for the lone vehicle)")
         first = Record()
+        # When each step's /clock arrived (monotonic s), for the lateness of its command.
+        self._clock_wall: dict[int, float] = {}
+        self._clock_order: deque[int] = deque()
+        self._newest_clock = -1
+        self.period_ns = 2_000_000  # the step, from consecutive /clock stamps
+        self._lateness_seen: dict[str, int] = {}
         self._records = {
             ns: first if i == 0 else Record(clock=first.clock, clock_raw=first.clock_raw, events=first.events)
             for i, ns in enumerate(namespaces)
@@ -110,19 +126,59 @@ class Monitor(ComposableNode):
                 (contract.SETPOINT, _on_setpoint),
             ):
                 name = f"{ns}/{topic.name}" if ns else topic.name
+                timed = topic is contract.MOTOR_COMMAND  # its lateness is taken as it arrives
                 if raw:
-                    keep = self._keep(record, handler, topic.msg_type)
+                    keep = self._keep(record, handler, topic.msg_type, timed=timed)
                     self.create_subscription(topic.msg_type, name, keep, contract.OBSERVER, raw=True)
                 else:
-                    self.create_subscription(topic.msg_type, name, _at_once(record, handler), contract.OBSERVER)
+                    take = self._timed(record, handler) if timed else _at_once(record, handler)
+                    self.create_subscription(topic.msg_type, name, take, contract.OBSERVER)
 
-    def _keep(self, record: Record, handler: Callable[[Record, Any], None], msg_type: Any) -> Callable[[bytes], None]:
+    def _keep(
+        self, record: Record, handler: Callable[[Record, Any], None], msg_type: Any, *, timed: bool = False
+    ) -> Callable[[bytes], None]:
         pending = self._pending
+        arrived = self._arrived
 
         def keep(data: bytes) -> None:
             pending.append((record, handler, msg_type, data))
 
-        return keep
+        def keep_timed(data: bytes) -> None:
+            # The header's stamp is the first field of the CDR payload: read without decoding.
+            sec, nanosec = _STAMP.unpack_from(data, 4)
+            arrived(record, sec * 1_000_000_000 + nanosec)
+            pending.append((record, handler, msg_type, data))
+
+        return keep_timed if timed else keep
+
+    def _timed(self, record: Record, handler: Callable[[Record, Any], None]) -> Callable[[Any], None]:
+        arrived = self._arrived
+
+        def take(msg: Any) -> None:
+            stamp = msg.header.stamp
+            arrived(record, stamp.sec * 1_000_000_000 + stamp.nanosec)
+            handler(record, msg)
+
+        return take
+
+    def _arrived(self, record: Record, stamp_ns: int) -> None:
+        """A command for the step stamp_ns arrived now: how far behind the newest step it is."""
+        latency = record.latency
+        if latency and stamp_ns <= latency[-1][0]:
+            return  # an answer to a re-sent step, or out of order: the first one counts
+        clock_wall = self._clock_wall.get(stamp_ns)
+        ms = None if clock_wall is None else (time.monotonic() - clock_wall) * 1e3
+        steps = max(self._newest_clock - stamp_ns, 0) / self.period_ns
+        latency.append((stamp_ns, steps, ms))
+
+    def recent_lateness(self) -> list[tuple[int, float, float | None]]:
+        """Every vehicle's command lateness entries since the previous call (for warnings while flying)."""
+        entries = []
+        for ns, record in self._records.items():
+            seen = self._lateness_seen.get(ns, 0)
+            entries += record.latency[seen:]
+            self._lateness_seen[ns] = len(record.latency)
+        return entries
 
     def _decode(self) -> None:
         # Take a prefix, not the whole list: an executor thread may append meanwhile.
@@ -161,11 +217,20 @@ class Monitor(ComposableNode):
 
     def _on_clock(self, msg: object) -> None:
         ns = conversions.stamp_to_ns(msg.clock)  # type: ignore[attr-defined]
-        self.last_wall = time.monotonic()
+        self.last_wall = now = time.monotonic()
         if self.first_wall is None:
-            self.first_wall = self.last_wall
+            self.first_wall = now
         self._record.clock_raw.append(ns)
         self._record.clock.add(ns, [])
+        if ns > self._newest_clock:
+            if self._newest_clock >= 0:
+                self.period_ns = ns - self._newest_clock
+            self._newest_clock = ns
+            self._clock_wall[ns] = now
+            order = self._clock_order
+            order.append(ns)
+            if len(order) > CLOCK_MEMORY:
+                del self._clock_wall[order.popleft()]
 
     @property
     def events(self) -> list[EventReading]:

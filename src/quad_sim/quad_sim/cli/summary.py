@@ -24,6 +24,45 @@ class RollSegment:
 
 
 @dataclass(frozen=True)
+class Latency:
+    """How late the commands arrived, as the listener saw them (the first command of each stamp).
+
+    steps: how many steps the newest /clock was past the command's step when the command
+    arrived (free-running, the simulator flies on the previous command meanwhile; in lockstep
+    it waits, so this is 0 up to the listener's own view of the order). ms: wall time from
+    the step's /clock to its command, at the listener.
+    """
+
+    commands: int
+    late_commands: int  # one step or more behind
+    steps_without_command: int  # steps the listener saw no command for (free-running: an older one flew)
+    steps_median: float
+    steps_p95: float
+    steps_max: float
+    ms_median: float | None
+    ms_p95: float | None
+    ms_max: float | None
+
+
+def latency(entries: list[tuple[int, float, float | None]], steps_seen: int) -> Latency | None:
+    if not entries:
+        return None
+    steps = np.array([e[1] for e in entries])
+    ms = np.array([e[2] for e in entries if e[2] is not None])
+    return Latency(
+        commands=len(entries),
+        late_commands=int(np.count_nonzero(steps >= 1.0)),
+        steps_without_command=max(steps_seen - len(entries), 0),
+        steps_median=float(np.median(steps)),
+        steps_p95=float(np.percentile(steps, 95)),
+        steps_max=float(steps.max()),
+        ms_median=float(np.median(ms)) if ms.size else None,
+        ms_p95=float(np.percentile(ms, 95)) if ms.size else None,
+        ms_max=float(ms.max()) if ms.size else None,
+    )
+
+
+@dataclass(frozen=True)
 class Summary:
     sim_time: float
     steps: int
@@ -44,6 +83,7 @@ class Summary:
     clock_skipped_steps: int
     nan_values: int
     messages: dict[str, dict[str, int]]  # per topic: received, unique stamps, re-sends, regressions, first/last stamp
+    command_latency: Latency | None = None
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -141,4 +181,5 @@ def summarize(rec: Record, *, wall_time: float, sensor_period: float) -> Summary
                 ("setpoint", rec.setpoint),
             )
         },
+        command_latency=latency(rec.latency, len(rec.clock.stamps)),
     )
