@@ -119,7 +119,9 @@ class AltitudeAttitudeController:
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0.0:
             raise ControllerError(f"dt must be a finite number >= 0 s, got {dt!r}")
 
-        u_z = self.altitude_pid.update(setpoint.z - state.z, dt, derivative=-state.vz)
+        # The records are finite by construction and dt is checked above: the PIDs need not check again.
+        dt = float(dt)
+        u_z = self.altitude_pid.step_checked(setpoint.z - state.z, dt, -state.vz)
         tilt = max(math.cos(state.roll) * math.cos(state.pitch), self._cos_floor)
         thrust = max(self.params.mass * (self.params.gravity + u_z) / tilt, 0.0)
 
@@ -127,9 +129,9 @@ class AltitudeAttitudeController:
         roll_ref = min(max(setpoint.roll, -lim), lim)
         pitch_ref = min(max(setpoint.pitch, -lim), lim)
         u = (
-            self.roll_pid.update(roll_ref - state.roll, dt, derivative=-state.p),
-            self.pitch_pid.update(pitch_ref - state.pitch, dt, derivative=-state.q),
-            self.yaw_pid.update(wrap_angle(setpoint.yaw - state.yaw), dt, derivative=-state.r),
+            self.roll_pid.step_checked(roll_ref - state.roll, dt, -state.p),
+            self.pitch_pid.step_checked(pitch_ref - state.pitch, dt, -state.q),
+            self.yaw_pid.step_checked(wrap_angle(setpoint.yaw - state.yaw), dt, -state.r),
         )
         ix, iy, iz = self._inertia
         torque = (ix * u[0], iy * u[1], iz * u[2])

@@ -82,13 +82,17 @@ class PID:
         """One step. ``derivative`` given: used as de/dt (pass -measured_rate for
         derivative-on-measurement); otherwise the finite difference of the error, which is 0
         on the first call (no kick from the initial error) and held when dt == 0."""
-        # The common case in one expression (four PIDs run on every control step); the
-        # descriptive checks run only when it fails.
         if not (type(error) is float and type(dt) is float and _isfinite(error) and _isfinite(dt) and dt >= 0.0):
             _check_inputs(error, dt)
         if derivative is not None and not _isfinite(derivative):
             raise ControllerError(f"PID derivative must be finite, got {derivative!r}")
+        return self.step_checked(error, dt, derivative)
 
+    def step_checked(self, error: float, dt: float, derivative: float | None) -> float:
+        """update() for a caller that checked its inputs already (finite numbers, dt >= 0).
+
+        The controller does, once per step for all four PIDs; the arithmetic is update()'s.
+        """
         if derivative is not None:
             rate = float(derivative)
         elif self._previous_error is None:

@@ -44,7 +44,7 @@ def ns_to_stamp(ns: int) -> Time:
 
 
 def stamp_to_ns(stamp: Time) -> int:
-    return int(stamp.sec) * NS + int(stamp.nanosec)
+    return stamp.sec * NS + stamp.nanosec  # both ints already: Time's fields are typed int32/uint32
 
 
 def clock_msg(ns: int) -> Clock:
@@ -114,12 +114,20 @@ def imu_msg(
 
 
 def imu_values(msg: Imu) -> ImuValues:
-    gyro = _vec(msg.angular_velocity)
-    acc = _vec(msg.linear_acceleration)
-    orientation = _quat(msg.orientation) if msg.orientation_covariance[0] != -1.0 else None
-    if not (_finite(gyro) and _finite(acc) and (orientation is None or _finite(orientation))):
+    # Written out: this runs twice per step, and a helper call costs more than the field reads.
+    g, a = msg.angular_velocity, msg.linear_acceleration
+    gyro, acc = (g.x, g.y, g.z), (a.x, a.y, a.z)
+    if msg.orientation_covariance[0] != -1.0:
+        q = msg.orientation
+        orientation: Quat | None = (q.x, q.y, q.z, q.w)
+        finite = all(map(_isfinite, gyro + acc + orientation))  # type: ignore[operator]
+    else:
+        orientation = None
+        finite = all(map(_isfinite, gyro + acc))
+    if not finite:
         raise MessageError("Imu message holds NaN or Inf")
-    return ImuValues(stamp_to_ns(msg.header.stamp), gyro, acc, orientation)
+    stamp = msg.header.stamp
+    return ImuValues(stamp.sec * NS + stamp.nanosec, gyro, acc, orientation)
 
 
 def read_imu(msg: Imu) -> ImuReading:
@@ -171,16 +179,13 @@ def odometry_msg(
 
 def odometry_values(msg: Odometry) -> OdometryValues:
     pose, twist = msg.pose.pose, msg.twist.twist
-    values = OdometryValues(
-        stamp_to_ns(msg.header.stamp),
-        _vec(pose.position),
-        _quat(pose.orientation),
-        _vec(twist.linear),
-        _vec(twist.angular),
-    )
-    if not (_finite(values[1]) and _finite(values[2]) and _finite(values[3]) and _finite(values[4])):
+    p, q, v, w = pose.position, pose.orientation, twist.linear, twist.angular
+    position, orientation = (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+    linear, angular = (v.x, v.y, v.z), (w.x, w.y, w.z)
+    if not all(map(_isfinite, position + orientation + linear + angular)):
         raise MessageError("Odometry message holds NaN or Inf")
-    return values
+    stamp = msg.header.stamp
+    return OdometryValues(stamp.sec * NS + stamp.nanosec, position, orientation, linear, angular)
 
 
 def read_odometry(msg: Odometry) -> OdometryReading:
@@ -256,15 +261,17 @@ def setpoint_msg(*, stamp_ns: int, altitude: float, orientation: Vector, x: floa
 
 
 def setpoint_values(msg: PoseStamped) -> SetpointValues:
-    q = _quat(msg.pose.orientation)
-    z = float(msg.pose.position.z)
-    if not (_finite(q) and _isfinite(z)):
+    pose = msg.pose
+    o = pose.orientation
+    x, y, qz, w = o.x, o.y, o.z, o.w
+    z = float(pose.position.z)
+    if not (_isfinite(x) and _isfinite(y) and _isfinite(qz) and _isfinite(w) and _isfinite(z)):
         raise MessageError("setpoint holds NaN or Inf")
-    norm = math.hypot(*q)
+    norm = math.hypot(x, y, qz, w)
     if abs(norm - 1.0) > 1e-3:
         raise MessageError(f"setpoint orientation must be a unit quaternion, norm is {norm:.4f}")
-    x, y, qz, w = q
-    return SetpointValues(stamp_to_ns(msg.header.stamp), z, (x / norm, y / norm, qz / norm, w / norm))
+    stamp = msg.header.stamp
+    return SetpointValues(stamp.sec * NS + stamp.nanosec, z, (x / norm, y / norm, qz / norm, w / norm))
 
 
 def read_setpoint(msg: PoseStamped) -> SetpointReading:

@@ -11,6 +11,7 @@ import json
 import os
 import platform
 import re
+import signal
 import statistics
 import subprocess
 import sys
@@ -19,6 +20,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +35,6 @@ from .sensors import IdealNoise, Imu, NoiseModel
 from .simulator import PeriodReadings, Simulator
 
 QUADSIM = str(Path(sys.executable).with_name("quadsim"))
-PER_STEP = re.compile(r"per step: physics (\d+) us, publish (\d+) us, wait (\d+) us")
 
 
 @dataclass(frozen=True)
@@ -179,21 +180,48 @@ def rotorpy_steps_per_second(*, seconds: float = 1.0) -> float | None:
     return _rate(step, seconds=seconds, per_call=1)
 
 
+def physics_step_us(*, vehicles: int = 1, periods: int = 2000) -> float:
+    """One control period of the physics alone (Simulator.step, or MultiSimulator.step for several),
+    ideal IMU as the paper's test flies it, hovering: the unit of the graph's targets, us."""
+    if vehicles == 1:
+        sim, _ = _hovering("ideal")
+        command: Any = [sim.params.hover_speed] * len(sim.params.rotors)
+    else:
+        from .formation import Formation, formation_positions
+        from .multi_simulator import MultiSimulator
+
+        params = load_vehicle(default_vehicle())
+        sim = MultiSimulator(  # type: ignore[assignment]
+            params,
+            vehicles,
+            initial_positions=formation_positions(vehicles, Formation.GRID, 1.0, z=1.0),
+            initial_rotor_speed=params.hover_speed,
+        )
+        command = [[params.hover_speed] * len(params.rotors)] * vehicles
+    try:
+        sim.step(command)
+        start = time.perf_counter()
+        for _ in range(periods):
+            sim.step(command)
+        return (time.perf_counter() - start) / periods * 1e6
+    finally:
+        sim.close()
+
+
 # -- the graph -------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class FlyRun:
+    us_per_step: float  # wall time of the run (first to last /clock) per control step
     real_time_factor: float
     startup_time: float | None
     peak_memory_mb: float | None
-    physics_us: float | None
-    publish_us: float | None
-    wait_us: float | None
+    split: dict[str, Any] | None  # summary.json's step_split_us
 
 
 def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | None = None) -> FlyRun:
-    """One ``quadsim fly`` of the paper's test; its summary and the simulator's per-step split."""
+    """One ``quadsim fly`` of the paper's test (lockstep); its summary's pace and per-step split."""
     with tempfile.TemporaryDirectory(prefix="quadsim-bench-") as tmp:
         out = Path(tmp) / "run"
         args = [QUADSIM, "fly", "--duration", f"{duration:g}", "--out", str(out), "--quiet", "--no-plot", *extra]
@@ -201,31 +229,68 @@ def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | Non
         if proc.returncode != 0:
             raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}:\n{proc.stderr[-2000:]}")
         summary = json.loads((out / "summary.json").read_text())
-        log = out / "logs" / "sim_node.log"
-        text = log.read_text() if log.exists() else proc.stderr  # composed: the simulator logs to fly's stderr
-    split = PER_STEP.search(text)
-    physics, publish, wait = (float(x) for x in split.groups()) if split else (None, None, None)
+    steps = max(int(summary["steps"]) - 1, 1)
     return FlyRun(
+        us_per_step=float(summary["wall_time"]) / steps * 1e6,
         real_time_factor=float(summary["real_time_factor"]),
         startup_time=summary.get("startup_time"),
         peak_memory_mb=(summary.get("peak_memory_mb") or {}).get("total"),
-        physics_us=physics,
-        publish_us=publish,
-        wait_us=wait,
+        split=summary.get("step_split_us"),
     )
+
+
+REPLICA = re.compile(r"replica: (\d+) steps, ([0-9.]+) us per step")
+REPLICA_MODULE = "quad_sim.bench_replica"
+
+
+def replica_us(*, isolated: bool, recorder: bool, steps: int, intra: bool = True) -> float:
+    """us per step of the message pattern with empty callbacks (bench_replica): one process per role
+    (isolated), or every role in one process, on the intra-process path or over DDS."""
+    base = [sys.executable, "-m", REPLICA_MODULE]
+    flags = ["--steps", str(steps)] + ([] if recorder else ["--no-record"])
+    env = {**os.environ, "QUADSIM_PARENT_PID": str(os.getpid())}
+    if not isolated:
+        proc = subprocess.run([*base, "all", *flags, *(["--intra"] if intra else [])], capture_output=True, text=True)
+        return _replica_figure(proc.returncode, proc.stdout, proc.stderr)
+    others = [
+        subprocess.Popen([*base, role, *flags], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+        for role in ("observer", "setpoint", "filter", "pid")
+    ]
+    try:
+        proc = subprocess.run([*base, "sim", *flags], capture_output=True, text=True, env=env, timeout=1800)
+    finally:
+        for other in others:  # our own processes, by their pid
+            other.send_signal(signal.SIGINT)
+        for other in others:
+            try:
+                other.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                other.kill()
+                other.wait()
+    return _replica_figure(proc.returncode, proc.stdout, proc.stderr)
+
+
+def _replica_figure(code: int, stdout: str, stderr: str) -> float:
+    found = REPLICA.search(stdout)
+    if code != 0 or found is None:
+        raise RuntimeError(f"bench_replica exited with {code}:\n{stderr[-2000:]}")
+    return float(found.group(2))
 
 
 @dataclass(frozen=True)
 class Target:
+    """A speed target: a ratio of two figures measured in the same repeat, at most ``limit``."""
+
     name: str
-    measured: float | None
-    target: float
-    unit: str
-    why_missed: str  # what the docs say when the target is missed
+    ratio: Stat | None  # over the repeats; None when not measured
+    limit: float
+    of: str  # what the ratio compares, in words
+    absolute: str  # the day's absolute figures beside it
+    note: str = ""  # what it means when missed
 
     @property
     def met(self) -> bool | None:
-        return None if self.measured is None else self.measured >= self.target
+        return None if self.ratio is None else self.ratio.median <= self.limit
 
 
 def machine() -> dict[str, str]:

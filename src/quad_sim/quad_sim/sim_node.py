@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable, Mapping
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
 from rclpy.duration import Duration
@@ -90,6 +89,7 @@ class SimNode(ComposableNode):
         self.sensor_period = 1.0 / sensor_rate
         self._deadline: float | None = None  # wall time of the next free-running step
         self._stop = threading.Event()  # set by run_node on Ctrl-C
+        self._context_checked, self._context_up = -1.0, True
         self._wait: Callable[[Executor, int, list[SensorFrame]], None] = (
             self._wait_for_answers if self.lockstep else self._wait_paced
         )
@@ -272,7 +272,14 @@ class SimNode(ComposableNode):
             self._report_cost()
 
     def _running(self) -> bool:
-        return rclpy.ok() and not self._stop.is_set()
+        """Not stopped (Ctrl-C) and the context still up; the context's lock is taken at most every 10 ms."""
+        if self._stop.is_set():
+            return False
+        now = time.monotonic()
+        if now - self._context_checked >= 0.01:
+            self._context_checked = now
+            self._context_up = self.context.ok()
+        return self._context_up
 
     def _sample_optional(self, stamp_ns: int) -> None:
         for link, state in zip(self.links, self.fleet.states, strict=True):

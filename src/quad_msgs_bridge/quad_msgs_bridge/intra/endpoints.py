@@ -38,6 +38,7 @@ class IntraPublisher(Publisher):
     _matched: list[LocalSubscription]
     _twins: int
     _to_dds: bool
+    _dds_readers: Callable[[], int]
     _history: deque[Any] | None
     _encode: Callable[[Any], bytes]
 
@@ -49,6 +50,7 @@ class IntraPublisher(Publisher):
         self._matched = []
         self._twins = 0
         self._to_dds = False
+        self._dds_readers = self.handle.get_subscription_count
         # Transient local: what a local subscription that joins late is given first, as DDS would.
         transient = self.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
         self._history = deque(maxlen=queue_depth(self.qos_profile)) if transient else None
@@ -78,10 +80,11 @@ class IntraPublisher(Publisher):
         return max(super().get_subscription_count() - self._twins, 0)
 
     def publish(self, msg: Any) -> None:
-        if isinstance(msg, bytes):
-            msg = deserialize_message(msg, self.msg_type)  # bag play and friends publish raw bytes
-        elif not isinstance(msg, self.msg_type):  # type: ignore[arg-type]
-            raise TypeError(f"Expected {self.msg_type}, got {type(msg)}")
+        if type(msg) is not self.msg_type:
+            if isinstance(msg, bytes):
+                msg = deserialize_message(msg, self.msg_type)  # bag play and friends publish raw bytes
+            elif not isinstance(msg, self.msg_type):  # type: ignore[arg-type]
+                raise TypeError(f"Expected {self.msg_type}, got {type(msg)}")
         history = self._history
         if history is not None:
             history.append(msg)
@@ -97,12 +100,12 @@ class IntraPublisher(Publisher):
                 else:
                     sub.queue.append(msg)
                 ready.append(sub)
-        # The handle's own count (DDS matched readers): Publisher.get_subscription_count's
-        # context manager would triple the cost of this check, made on every publish.
+        # The DDS handle's own count of matched readers (Publisher.get_subscription_count's
+        # context manager would triple the cost of this check, made on every publish).
         # Once a reader outside was matched, DDS gets every message for the rest of the run:
         # a transient-local writer's history with holes in it would hand the next reader
         # that joins the messages of an earlier episode first.
-        if self._to_dds or self.handle.get_subscription_count() > self._twins:
+        if self._to_dds or self._dds_readers() > self._twins:
             self._to_dds = True
             # A reader outside the process (or a plain rclpy node in it): DDS, with the same bytes.
             if data is None:
@@ -248,10 +251,12 @@ class ClockFanout(LocalSubscription):
 
     def _fan_out(self, msg: Any) -> None:
         now = Time.from_msg(msg.clock)
+        handle = now._time_handle
         for source in self.sources:
             source._last_time_set = now  # what clock_callback keeps for clocks attached later
             for clock in source._associated_clocks:
-                clock.set_ros_time_override(now)
+                # ROSClock.set_ros_time_override's own call, without its type check and lock context.
+                clock.handle.set_ros_time_override(handle)
 
 
 def is_time_source_callback(callback: Callable[..., None]) -> bool:

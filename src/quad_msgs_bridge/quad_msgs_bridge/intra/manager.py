@@ -31,6 +31,9 @@ if TYPE_CHECKING:
     from .endpoints import ClockFanout, IntraPublisher, LocalSubscription
 
 
+_get_ident = threading.get_ident
+
+
 class IntraProcessError(BridgeError):
     """The intra-process path was used in a way it cannot serve (the message says how)."""
 
@@ -163,9 +166,8 @@ class IntraProcess:
 
     def wake_if_foreign(self) -> None:
         """A message handed over from another thread: wake the executor blocked in DDS."""
-        waker = self._waker
-        if waker is not None and threading.get_ident() != self._owner_thread:
-            waker()
+        if _get_ident() != self._owner_thread and self._waker is not None:
+            self._waker()
 
     # -- endpoints ----------------------------------------------------------------------
 

@@ -1,8 +1,10 @@
 """``quadsim bench``: measure the simulator and the graph on this machine; JSON and Markdown out.
 
-Every figure is a rate within one run, repeated; the report gives median, min and max and
-compares them with the targets of the benchmark issue. Nothing here fails on a slow
-machine: a missed target is reported with the reason.
+Every target is a ratio of two figures measured in the same repeat (a flight against the
+physics step measured alone just before it, a layout against the replica of its message
+pattern), so it holds on a slow day and a fast one; the report gives each ratio's median,
+min and max over the repeats with the day's absolute figures beside it. Nothing here fails
+on a slow machine: a missed target is reported.
 """
 
 from __future__ import annotations
@@ -14,27 +16,42 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from .bench_report import render_markdown
 from .errors import CliError
 
+# The paper's test in each layout (lockstep, ideal sensors).
 MODES: dict[str, tuple[str, ...]] = {
-    "multi-process, recorder on": (),
-    "multi-process, recorder off": ("--no-record",),
-    "composed, recorder on": ("--composed",),
-    "composed, recorder off": ("--composed", "--no-record"),
+    "composed (default), recorder on": (),
+    "composed (default), recorder off": ("--no-record",),
+    "composed over DDS, recorder on": ("--no-intra-process",),
+    "isolated, recorder on": ("--isolated",),
+    "isolated, recorder off": ("--isolated", "--no-record"),
+}
+DEFAULT_ON, DEFAULT_OFF = "composed (default), recorder on", "composed (default), recorder off"
+ISOLATED_ON, ISOLATED_OFF = "isolated, recorder on", "isolated, recorder off"
+
+# The replica of the message pattern with empty callbacks (bench_replica), per layout.
+REPLICAS: dict[str, dict[str, bool]] = {
+    "isolated, recorder on": {"isolated": True, "recorder": True},
+    "isolated, recorder off": {"isolated": True, "recorder": False},
+    "composed, intra-process, recorder on": {"isolated": False, "recorder": True},
+    "composed, intra-process, recorder off": {"isolated": False, "recorder": False},
 }
 
-# Scaling with the number of vehicles: composed (one process), recorder on, as a user flies.
+# Many vehicles in the default layout, recorder on, as a user flies them.
 SWARM_SIZES = (1, 4, 16)
 
-
-def swarm_mode(n: int) -> tuple[str, ...]:
-    return ("--composed", "--vehicles", str(n), "--formation", "grid")
-
+# The nodes whose callbacks are "the controller side" (filter, PID, setpoint, their message handling).
+CONTROLLER_NODES = ("filter_node", "pid_node", "setpoint_node")
 
 PEERS = (
     "gym-pybullet-drones: about 16x real time for one drone (240 Hz physics, 48 Hz control, no ROS)",
     "PX4 SITL in lockstep: 3-4x on notebooks, 6-10x on desktops (250 Hz)",
 )
+
+
+def swarm_mode(n: int) -> tuple[str, ...]:
+    return ("--vehicles", str(n), "--formation", "grid")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,9 +72,33 @@ def bench(args: argparse.Namespace) -> int:
         raise CliError("--duration, --swarm-duration and --physics-seconds must be > 0")
     from .. import bench as core
 
-    say = _say
-    report: dict[str, Any] = {"machine": core.machine(), "repeats": args.repeats, "duration": args.duration}
-    physics: dict[str, Any] = {}
+    report: dict[str, Any] = {
+        "machine": core.machine(),
+        "repeats": args.repeats,
+        "duration": args.duration,
+        "swarm_duration": args.swarm_duration,
+    }
+    report["physics_steps_per_second"] = _physics_rates(args, core)
+    splits = [core.period_split_us() for _ in range(args.repeats)]
+    report["period_split_us"] = {k: asdict(core.Stat.of([x[k] for x in splits])) for k in splits[0]}
+    runs: list[dict[str, Any]] = []
+    for i in range(args.repeats):
+        runs.append(_repeat(args, core, i))
+    report["runs"] = runs
+    report["physics_step_us"] = _stats(runs, "physics_step_us", core.Stat)
+    report["graph"] = _stats(runs, "graph", core.Stat)
+    report["replica_us"] = _stats(runs, "replica_us", core.Stat)
+    report["swarm"] = _stats(runs, "swarm", core.Stat)
+    report["split_us"] = _splits(runs, core.Stat)
+    report["targets"] = [asdict(t) | {"met": t.met} for t in targets(runs, core)]
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "benchmarks.json").write_text(core.to_json(report) + "\n")
+    (args.out / "benchmarks.md").write_text(render_markdown(report, PEERS))
+    print(f"wrote {args.out / 'benchmarks.md'} and {args.out / 'benchmarks.json'}", flush=True)
+    return 0
+
+
+def _physics_rates(args: argparse.Namespace, core: Any) -> dict[str, Any]:
     cases: dict[str, Callable[[], float | None]] = {
         "simulator, ideal IMU": lambda: core.simulator_steps_per_second(seconds=args.physics_seconds),
         "simulator, ADIS16448 IMU": lambda: core.simulator_steps_per_second(
@@ -69,210 +110,189 @@ def bench(args: argparse.Namespace) -> int:
             f"{n} vehicles in one world, ideal IMUs": (
                 lambda n=n: core.vehicles_steps_per_second(n, seconds=args.physics_seconds)  # type: ignore[misc]
             )
-            for n in (1, 4, 16)
+            for n in SWARM_SIZES
         },
     }
+    physics: dict[str, Any] = {}
     for name, measure in cases.items():
         values = [measure() for _ in range(args.repeats)]
         if any(v is None for v in values):
             physics[name] = None
-            say(f"physics: {name}: not installed")
+            _say(f"physics: {name}: not installed")
             continue
-        physics[name] = asdict(core.Stat.of([float(v) for v in values if v is not None]))
-        say(f"physics: {name}: {core.Stat.of([float(v) for v in values if v is not None]).text(0)} steps/s")
-    report["physics_steps_per_second"] = physics
-    splits = [core.period_split_us() for _ in range(args.repeats)]
-    report["period_split_us"] = {k: asdict(core.Stat.of([x[k] for x in splits])) for k in splits[0]}
-    medians = {k: round(v["median"], 1) for k, v in report["period_split_us"].items()}
-    say(f"physics: one sensor period, us: {medians}")
-
-    graph: dict[str, Any] = {}
-    if not args.skip_graph:
-        for mode, extra in MODES.items():
-            runs = []
-            for i in range(args.repeats):
-                run = core.fly_once(extra, duration=args.duration)
-                runs.append(run)
-                say(f"graph: {mode}: run {i + 1}/{args.repeats}: {run.real_time_factor:.2f}x real time")
-            graph[mode] = _summarise(runs, core.Stat)
-    report["graph"] = graph
-    swarm: dict[str, Any] = {}
-    if not args.skip_graph:
-        for n in SWARM_SIZES:
-            runs = []
-            for i in range(args.repeats):
-                run = core.fly_once(swarm_mode(n), duration=args.swarm_duration)
-                runs.append(run)
-                say(f"swarm: {n} vehicles: run {i + 1}/{args.repeats}: {run.real_time_factor:.2f}x real time")
-            swarm[str(n)] = _summarise(runs, core.Stat)
-    report["swarm"] = swarm
-    report["swarm_duration"] = args.swarm_duration
-    report["targets"] = [asdict(t) | {"met": t.met} for t in _targets(report, core.Target)]
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "benchmarks.json").write_text(core.to_json(report) + "\n")
-    (args.out / "benchmarks.md").write_text(render_markdown(report))
-    print(f"wrote {args.out / 'benchmarks.md'} and {args.out / 'benchmarks.json'}", flush=True)
-    return 0
+        stat = core.Stat.of([float(v) for v in values if v is not None])
+        physics[name] = asdict(stat)
+        _say(f"physics: {name}: {stat.text(0)} steps/s")
+    return physics
 
 
-def _summarise(runs: list[Any], stat: Any) -> dict[str, Any]:
-    def of(field: str) -> dict[str, float] | None:
-        values = [getattr(r, field) for r in runs if getattr(r, field) is not None]
-        return asdict(stat.of(values)) if values else None
-
-    return {
-        f: of(f) for f in ("real_time_factor", "startup_time", "peak_memory_mb", "physics_us", "publish_us", "wait_us")
+def _repeat(args: argparse.Namespace, core: Any, i: int) -> dict[str, Any]:
+    """One repeat: each physics step alone, then the flights and replicas it is compared with."""
+    run: dict[str, Any] = {
+        "physics_step_us": {str(n): core.physics_step_us(vehicles=n) for n in SWARM_SIZES},
+        "graph": {},
+        "replica_us": {},
+        "swarm": {},
+        "split_us": {},
     }
+    _say(f"repeat {i + 1}/{args.repeats}: physics step {run['physics_step_us']['1']:.1f} us")
+    if args.skip_graph:
+        return run
+    steps = round(args.duration * 500)
+    for mode, extra in MODES.items():
+        fly = core.fly_once(extra, duration=args.duration)
+        run["graph"][mode] = {
+            "us_per_step": fly.us_per_step,
+            "real_time_factor": fly.real_time_factor,
+            "startup_time": fly.startup_time,
+            "peak_memory_mb": fly.peak_memory_mb,
+        }
+        run["split_us"][mode] = fly.split
+        _say(f"  graph: {mode}: {fly.us_per_step:.0f} us per step ({fly.real_time_factor:.2f}x real time)")
+    for name, kind in REPLICAS.items():
+        run["replica_us"][name] = core.replica_us(steps=steps, **kind)
+        _say(f"  replica: {name}: {run['replica_us'][name]:.0f} us per step")
+    for n in SWARM_SIZES:
+        fly = core.fly_once(swarm_mode(n), duration=args.swarm_duration)
+        run["swarm"][str(n)] = {"us_per_step": fly.us_per_step, "real_time_factor": fly.real_time_factor}
+        run["split_us"][f"{n} vehicles"] = fly.split
+        _say(f"  swarm: {n} vehicles: {fly.us_per_step:.0f} us per step ({fly.real_time_factor:.2f}x real time)")
+    return run
 
 
-def _median(report: dict[str, Any], mode: str, field: str = "real_time_factor") -> float | None:
-    entry = (report.get("graph") or {}).get(mode) or {}
-    value = entry.get(field)
-    return None if value is None else float(value["median"])
+def _stats(runs: list[dict[str, Any]], key: str, stat: Any) -> dict[str, Any]:
+    """Per entry (and per field of it), median/min/max over the repeats."""
+    out: dict[str, Any] = {}
+    for name in runs[0][key]:
+        values = [r[key][name] for r in runs if name in r[key]]
+        if isinstance(values[0], dict):
+            out[name] = {
+                f: asdict(stat.of([v[f] for v in values if v.get(f) is not None]))
+                if any(v.get(f) is not None for v in values)
+                else None
+                for f in values[0]
+            }
+        else:
+            out[name] = asdict(stat.of([float(v) for v in values]))
+    return out
 
 
-def _swarm_median(report: dict[str, Any], n: int) -> float | None:
-    entry = (report.get("swarm") or {}).get(str(n)) or {}
-    value = entry.get("real_time_factor")
-    return None if value is None else float(value["median"])
+def controller_side_us(split: dict[str, Any] | None) -> float | None:
+    """The controller side's callbacks per step (every vehicle's filter, PID and setpoint), us."""
+    nodes = (split or {}).get("nodes")
+    if not nodes:
+        return None
+    return float(sum(us for name, us in nodes.items() if name.rsplit("/", 1)[-1] in CONTROLLER_NODES))
 
 
-def _targets(report: dict[str, Any], target: Any) -> list[Any]:
-    physics = report["physics_steps_per_second"].get("simulator, ADIS16448 IMU") or {}
-    on, off = _median(report, "multi-process, recorder on"), _median(report, "multi-process, recorder off")
-    kept = None if on is None or off is None else on / off
+def grouped_split(split: dict[str, Any] | None) -> dict[str, float] | None:
+    """A step's wall time by role: physics, publishing, each kind of node (all vehicles together), the rest."""
+    if not split or "nodes" not in split:
+        return None
+    out = {"physics": float(split["physics"]), "simulator publishing": float(split["publish"])}
+    for name, us in split["nodes"].items():
+        role = name.rsplit("/", 1)[-1]
+        label = {"sim_node": "simulator: commands in", "quadsim_monitor": "fly's listener and recorder"}.get(role, role)
+        out[label] = out.get(label, 0.0) + float(us)
+    out["serialising (inside the above)"] = float(split.get("serialize", 0.0))
+    inside = sum(
+        v for k, v in out.items() if k not in ("physics", "simulator publishing", "serialising (inside the above)")
+    )
+    out["the rest of the wait: executor, hand-over"] = max(float(split["wait"]) - inside, 0.0)
+    return out
+
+
+def _splits(runs: list[dict[str, Any]], stat: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for mode in runs[0]["split_us"]:
+        grouped = [grouped_split(r["split_us"].get(mode)) for r in runs]
+        present = [g for g in grouped if g]
+        if present:
+            out[mode] = {k: asdict(stat.of([g[k] for g in present if k in g])) for k in present[0]}
+    return out
+
+
+def targets(runs: list[dict[str, Any]], core: Any) -> list[Any]:
+    """issue 11's targets, each a ratio within one repeat, over the repeats."""
+
+    def ratio(num: Callable[[dict[str, Any]], float | None], den: Callable[[dict[str, Any]], float | None]) -> Any:
+        values = []
+        for r in runs:
+            a, b = num(r), den(r)
+            if a is not None and b:
+                values.append(a / b)
+        return core.Stat.of(values) if values else None
+
+    def median(f: Callable[[dict[str, Any]], float | None]) -> float | None:
+        values = [v for v in (f(r) for r in runs) if v is not None]
+        return core.Stat.of(values).median if values else None
+
+    def graph(mode: str) -> Callable[[dict[str, Any]], float | None]:
+        return lambda r: (r["graph"].get(mode) or {}).get("us_per_step")
+
+    def physics(n: int) -> Callable[[dict[str, Any]], float | None]:
+        return lambda r: r["physics_step_us"].get(str(n))
+
+    def replica(name: str) -> Callable[[dict[str, Any]], float | None]:
+        return lambda r: r["replica_us"].get(name)
+
+    def swarm(n: int) -> Callable[[dict[str, Any]], float | None]:
+        return lambda r: (r["swarm"].get(str(n)) or {}).get("us_per_step")
+
+    def controller(r: dict[str, Any]) -> float | None:
+        return controller_side_us(r["split_us"].get(DEFAULT_OFF))
+
+    def beside(num: Callable[[dict[str, Any]], float | None], den: Callable[[dict[str, Any]], float | None]) -> str:
+        a, b = median(num), median(den)
+        return "-" if a is None or b is None else f"{a:.0f} us / {b:.0f} us"
+
     return [
-        target(
-            "multi-process lockstep, recorder on",
-            on,
+        core.Target(
+            "default layout, recorder on",
+            ratio(graph(DEFAULT_ON), physics(1)),
+            5.0,
+            "wall time per control step / one physics step",
+            beside(graph(DEFAULT_ON), physics(1)),
+            "see the per-step split: what is left is Python in the nodes, the listener and the recorder",
+        ),
+        core.Target(
+            "default layout, recorder off",
+            ratio(graph(DEFAULT_OFF), physics(1)),
             3.0,
-            "x real time",
-            "each step crosses three processes; rclpy's reliable publish writes to every reader in the "
-            "calling thread and two cores are shared by five Python processes (see the per-step split)",
+            "wall time per control step / one physics step",
+            beside(graph(DEFAULT_OFF), physics(1)),
+            "see the per-step split",
         ),
-        target(
-            "composed lockstep, recorder on",
-            _median(report, "composed, recorder on"),
-            10.0,
-            "x real time",
-            "one Python thread serialises, sends over DDS loopback, takes and deserialises every message "
-            "of the chain; rclpy has no intra-process path, so each hop still costs a DDS round trip",
+        core.Target(
+            "16 vehicles, default layout, recorder on",
+            ratio(swarm(16), physics(16)),
+            5.0,
+            "wall time per control step / one 16-vehicle physics step",
+            beside(swarm(16), physics(16)),
+            "every vehicle brings its own chain of nodes and about seven recorded messages a step",
         ),
-        target(
-            "physics alone, one vehicle with sensors",
-            physics.get("median"),
-            50_000.0,
-            "steps/s",
-            "the sensors (IMU average and noise, state and frame records) cost more than Bullet's calls (see the "
-            "split of one step); keeping numpy's bits rules out pure-float rewrites of the rotations (numpy's BLAS "
-            "uses fused multiply-adds), so a compiled step would close it",
+        core.Target(
+            "one process per node, recorder on",
+            ratio(graph(ISOLATED_ON), replica(ISOLATED_ON)),
+            1.25,
+            "wall time per control step / the replica's (same processes, empty callbacks)",
+            beside(graph(ISOLATED_ON), replica(ISOLATED_ON)),
         ),
-        target(
-            "rate kept with the recorder on (multi-process)",
-            kept,
-            0.75,
-            "of recorder off",
-            "the recorder shares the fly process with the monitor and adds readers to every topic",
+        core.Target(
+            "one process per node, recorder off",
+            ratio(graph(ISOLATED_OFF), replica(ISOLATED_OFF)),
+            1.25,
+            "wall time per control step / the replica's (same processes, empty callbacks)",
+            beside(graph(ISOLATED_OFF), replica(ISOLATED_OFF)),
         ),
-        target(
-            "16 vehicles, composed lockstep, recorder on",
-            _swarm_median(report, 16),
+        core.Target(
+            "the controller side",
+            ratio(controller, physics(1)),
             1.0,
-            "x real time",
-            "the physics of 16 vehicles runs about 2x real time alone (the physics table), but every vehicle adds "
-            "its own chain to the one thread: per step 16 x 3 sim messages, 16 setpoints, 16 estimates, 16 commands "
-            "and a /clock read by every node's time source, each a DDS round trip (see the per-step split)",
+            "filter, PID and setpoint callbacks per step (default layout, recorder off) / one physics step",
+            beside(controller, physics(1)),
         ),
     ]
-
-
-def render_markdown(report: dict[str, Any]) -> str:
-    m = report["machine"]
-    lines = [
-        "# Benchmarks",
-        "",
-        "Written by `quadsim bench` (`make bench`); every figure is a rate measured within one run, "
-        f"repeated {report['repeats']} times: median (min - max).",
-        "",
-        f"Machine: {m['cpu']}, {m['cores']} cores, {m['memory']}; {m['os']}; Python {m['python']}, "
-        f"pybullet {m['pybullet']}, rclpy {m['rclpy']}; {m['date']}.",
-        "",
-        "## Physics alone (no ROS), 1 kHz physics, 500 Hz IMU",
-        "",
-        "| world | physics steps per second |",
-        "|---|---|",
-    ]
-    for name, value in report["physics_steps_per_second"].items():
-        lines.append(f"| {name} | {_fmt(value, 0) if value else 'not installed'} |")
-    split = report.get("period_split_us")
-    if split:
-        lines += [
-            "",
-            "One `Simulator.step` (a sensor period: two physics steps, ADIS16448 IMU), us:",
-            "",
-            "| part | us per sensor period |",
-            "|---|---|",
-            f"| the whole step | {_fmt(split['step'], 1)} |",
-            f"| the engine: Bullet's calls, loads in and state out | {_fmt(split['engine'], 1)} |",
-            f"| the sensors: IMU average and noise, state and frame records | {_fmt(split['sensors'], 1)} |",
-            "| the rest: motor model, rotor loads, loop | the difference |",
-        ]
-    lines += [
-        "",
-        f"## The paper's test over the ROS 2 graph, lockstep, {report['duration']:g} s of sim time",
-        "",
-        "| mode | real-time factor | start-up, s | peak memory, MB | per step: physics / publish / wait, us |",
-        "|---|---|---|---|---|",
-    ]
-    lines += _graph_rows(report.get("graph") or {})
-    lines += [
-        "",
-        "Peak memory is the sum of every process's own peak (VmHWM), an upper bound of the graph's peak.",
-        "",
-        f"## Many vehicles: the paper's test for each, composed lockstep, recorder on, "
-        f"{report.get('swarm_duration', 0):g} s of sim time",
-        "",
-        "Vehicles in a grid 1 m apart, each with its own filter, controller and setpoints under quad<i>/.",
-        "",
-        "| vehicles | real-time factor | start-up, s | peak memory, MB | per step: physics / publish / wait, us |",
-        "|---|---|---|---|---|",
-    ]
-    lines += _graph_rows({f"{n}": entry for n, entry in (report.get("swarm") or {}).items()})
-    lines += [
-        "",
-        "## Targets",
-        "",
-        "| target | measured | wanted | met | why not |",
-        "|---|---|---|---|---|",
-    ]
-    for t in report["targets"]:
-        measured = "not measured" if t["measured"] is None else f"{t['measured']:.2f}"
-        met = {True: "yes", False: "no", None: "-"}[t["met"]]
-        why = "" if t["met"] else t["why_missed"]
-        lines.append(f"| {t['name']} | {measured} | >= {t['target']:g} {t['unit']} | {met} | {why} |")
-    lines += ["", "## Peers (published figures, other setups)", ""]
-    lines += [f"- {p}" for p in PEERS]
-    lines.append("")
-    return "\n".join(lines)
-
-
-def _graph_rows(entries: dict[str, Any]) -> list[str]:
-    rows = []
-    for mode, entry in entries.items():
-        split = " / ".join(_fmt(entry.get(k), 0, median_only=True) for k in ("physics_us", "publish_us", "wait_us"))
-        rows.append(
-            f"| {mode} | {_fmt(entry['real_time_factor'], 2)} | {_fmt(entry.get('startup_time'), 2)} | "
-            f"{_fmt(entry.get('peak_memory_mb'), 0)} | {split} |"
-        )
-    return rows or ["| (not run: --skip-graph) | | | | |"]
-
-
-def _fmt(value: dict[str, float] | None, digits: int, *, median_only: bool = False) -> str:
-    if value is None:
-        return "-"
-    if median_only:
-        return f"{value['median']:.{digits}f}"
-    return f"{value['median']:.{digits}f} ({value['min']:.{digits}f} - {value['max']:.{digits}f})"
 
 
 def _say(text: str) -> None:

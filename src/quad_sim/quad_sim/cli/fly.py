@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import re
 import resource
 import sys
 import time
@@ -263,6 +264,7 @@ class Outcome:
     reported: int = 0  # events printed so far
     node_codes: dict[str, int | None] = field(default_factory=dict)  # --composed: as processes would exit
     pace: Pace = field(default_factory=Pace)  # free-running: see _falling_behind
+    step_split: dict[str, object] | None = None  # where a step's wall time went (step_split)
 
     @property
     def status(self) -> str:
@@ -372,6 +374,7 @@ def _fly(
         "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
+        "step_split_us": outcome.step_split if graph is None else _logged_split(graph),
     }
     wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
     summaries: dict[str, Summary] = {}
@@ -475,6 +478,31 @@ def _watch(
             _progress(monitor, duration, args)
 
 
+PER_STEP = re.compile(r"per step: physics (\d+) us, publish (\d+) us, wait (\d+) us \((\d+) steps\)")
+
+
+def step_split(sim_cost: dict[str, float], intra: IntraProcess | None) -> dict[str, object]:
+    """us per step: the simulator's physics, publishing and waiting; on the intra-process path also the
+    time spent in each node's callbacks (their decoding, work, encoding and hand-over; the other nodes
+    run inside the simulator's wait) and, within those, serialising for raw readers."""
+    steps = max(sim_cost["steps"], 1.0)
+    split: dict[str, object] = {k: sim_cost[k] / steps * 1e6 for k in ("physics", "publish", "wait")}
+    split["steps"] = int(sim_cost["steps"])
+    if intra is not None:
+        split["nodes"] = {name: cost.seconds / steps * 1e6 for name, cost in sorted(intra.costs.items())}
+        split["serialize"] = intra.serialize_seconds / steps * 1e6
+    return split
+
+
+def _logged_split(graph: Graph) -> dict[str, object] | None:
+    """The simulator's own per-step line from its log (one process per node: no node split here)."""
+    found = PER_STEP.findall(graph.get("sim_node").log_path.read_text(errors="replace"))
+    if not found:
+        return None
+    physics, publish, wait, steps = (int(v) for v in found[-1])
+    return {"physics": float(physics), "publish": float(publish), "wait": float(wait), "steps": steps}
+
+
 def _not_in_graph(graph: Graph, monitor: Monitor) -> str:
     """Which of the run's nodes the graph does not show yet (what a start-up is waiting for)."""
     seen = {f"{ns.rstrip('/')}/{name}".lstrip("/") for name, ns in monitor.get_node_names_and_namespaces()}
@@ -533,6 +561,7 @@ def _fly_composed(
             result = graph.run(ctrl_c.event)
             outcome.node_codes = {spec.key: 0 for spec in specs}
             outcome.node_codes["sim_node"] = result.code
+            outcome.step_split = step_split(graph.nodes[0].cost, IntraProcess.of(monitor.context))  # type: ignore[attr-defined]
             # While the nodes exist (the executor may hold their events), and after a Ctrl-C too.
             _drain(executor, received)
             ctrl_c.check()  # a Ctrl-C ended the simulator's loop early
