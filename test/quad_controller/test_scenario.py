@@ -146,3 +146,20 @@ def test_end_on_is_read(tmp_path: Path, good: dict, value: list[str], expected: 
 def test_a_bad_end_on_names_the_key(tmp_path: Path, good: dict, value: object, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         load_scenario(write(tmp_path, {**good, "end_on": value}))
+
+
+@pytest.mark.parametrize("name", ["paper", "takeoff", "hover"])
+def test_held_over_is_where_setpoint_at_stays_the_same(name: str) -> None:
+    scenario = load_scenario(scenario_path(name))
+    starts = sorted(
+        {seg.start for ch in (scenario.altitude, scenario.roll, scenario.pitch, scenario.yaw) for seg in ch}
+    )
+    for t in [0.0, 0.3, 0.999, 1.0, 1.25, 1.5, 2.0, 3.7, 10.0, 100.0]:
+        start, end = scenario.held_over(t)
+        assert start <= t < end
+        assert start in starts  # it starts where some channel's segment starts
+        assert end == math.inf or end in starts
+        for u in (start, (start + min(end, start + 50.0)) / 2, min(end, start + 50.0) - 1e-9):
+            assert scenario.setpoint_at(u) == scenario.setpoint_at(t), (t, u)
+        # Nothing starts strictly inside the window.
+        assert not [s for s in starts if start < s < end]

@@ -59,6 +59,10 @@ def accel_angles(accel: Sequence[float] | np.ndarray) -> tuple[float, float]:
 
 def _vector3(name: str, value: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
     """Three finite floats; plain floats because numpy's per-call cost dwarfs 3-vector arithmetic."""
+    if type(value) is tuple and len(value) == 3:
+        x, y, z = value  # the nodes' decoders give tuples of floats: checked for finiteness only
+        if type(x) is float and type(y) is float and type(z) is float and math.isfinite(x + y + z):
+            return value
     try:
         if len(value) != 3:
             raise ControllerError(f"{name} must have shape (3,), got {np.shape(value)}")

@@ -85,6 +85,19 @@ class Scenario:
         return Setpoint(z=_at(self.altitude, t), roll=_at(self.roll, t), pitch=_at(self.pitch, t), yaw=_at(self.yaw, t))
 
 
+    def held_over(self, t: float) -> tuple[float, float]:
+        """[start, end) in s around sim time t over which no channel's setpoint changes (end inf after the last)."""
+        start, end = 0.0, math.inf
+        for segments in (self.altitude, self.roll, self.pitch, self.yaw):
+            for seg in segments:
+                if seg.start <= t:
+                    start = max(start, seg.start)
+                else:
+                    end = min(end, seg.start)
+                    break
+        return start, end
+
+
 def _at(segments: tuple[Segment, ...], t: float) -> float:
     value = segments[0].value
     for seg in segments:

@@ -37,6 +37,8 @@ class SetpointNode(ComposableNode):
         self.scenario = load_scenario(resolve("scenarios", str(self.get_parameter("scenario").value)))
         self.offset_ns = round(float(self.get_parameter("time_offset").value) * 1e9)
         self.offset = _offset(self.get_parameter("offset").value)
+        self._held = (math.inf, -math.inf)  # the sim times over which _setpoint holds (none yet)
+        self._setpoint: tuple[float, tuple[float, float, float, float]] = (0.0, (0.0, 0.0, 0.0, 1.0))
         self.pub = self.create_publisher(
             contract.SETPOINT.msg_type, contract.SETPOINT.name, contract.SETPOINT.publisher_qos
         )
@@ -45,14 +47,16 @@ class SetpointNode(ComposableNode):
 
     def _on_clock(self, msg: Clock) -> None:
         stamp_ns = conversions.stamp_to_ns(msg.clock)
-        sp = self.scenario.setpoint_at((stamp_ns + self.offset_ns) * 1e-9)
+        t = (stamp_ns + self.offset_ns) * 1e-9
+        if not self._held[0] <= t < self._held[1]:
+            # A scenario holds each setpoint for many steps: evaluated again only when it changes.
+            sp = self.scenario.setpoint_at(t)
+            self._setpoint = (sp.z + self.offset[2], euler_to_quaternion(sp.roll, sp.pitch, sp.yaw))
+            self._held = self.scenario.held_over(t)
+        altitude, orientation = self._setpoint
         self.pub.publish(
             conversions.setpoint_msg(
-                stamp_ns=stamp_ns,
-                altitude=sp.z + self.offset[2],
-                orientation=euler_to_quaternion(sp.roll, sp.pitch, sp.yaw),
-                x=self.offset[0],
-                y=self.offset[1],
+                stamp_ns=stamp_ns, altitude=altitude, orientation=orientation, x=self.offset[0], y=self.offset[1]
             )
         )
 

@@ -17,8 +17,10 @@ independent serializer and decodes them with rclpy.
 
 from __future__ import annotations
 
+import array
 import importlib
 import struct
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -60,6 +62,36 @@ _DTYPES: dict[str, str] = {
 }
 
 Encoder = Callable[[Any], bytes]
+
+# array.array type codes of rclpy's sequences of numbers (the byte order is the machine's).
+_ARRAY_CODES = {
+    "int8": "b",
+    "uint8": "B",
+    "int16": "h",
+    "uint16": "H",
+    "int32": "i",
+    "uint32": "I",
+    "int64": "q",
+    "uint64": "Q",
+    "float": "f",
+    "double": "d",
+}
+_LITTLE = sys.byteorder == "little"
+
+# A string's CDR record (length with its NUL, the UTF-8 bytes, the NUL), for the short strings
+# that come again and again (frame ids, joint names); bounded so that a stream of distinct ones
+# cannot grow it without end.
+_STRINGS: dict[str, bytes] = {}
+_STRINGS_KEPT = 256
+
+
+def _string_record(value: str) -> bytes:
+    data = value.encode()
+    record = struct.pack("<I", len(data) + 1) + data + b"\x00"
+    if len(data) <= 64 and len(_STRINGS) < _STRINGS_KEPT:
+        _STRINGS[value] = record
+    return record
+
 
 _encoders: dict[type, Encoder] = {}
 
@@ -108,7 +140,17 @@ class _Generator:
     """
 
     def __init__(self) -> None:
-        self.namespace: dict[str, Any] = {"_Z": bytes(8), "_np": np, "_U32": struct.Struct("<I")}
+        self.namespace: dict[str, Any] = {
+            "_Z": bytes(8),
+            "_np": np,
+            "_U32": struct.Struct("<I"),
+            "_ndarray": np.ndarray,
+            "_array": array.array,
+            "_strings": _STRINGS,
+            "_string": _string_record,
+        }
+        for name, dtype in _DTYPES.items():
+            self.namespace[f"_DT_{name}"] = np.dtype(dtype)
         self.lines: list[str] = []
         self.indent = 1
         self.fmt: list[str] = []
@@ -188,8 +230,12 @@ class _Generator:
     # -- fields -----------------------------------------------------------------------------
 
     def message(self, msg_type: type, expr: str) -> None:
+        slots = set(getattr(msg_type, "__slots__", ()))
         for name, t in _fields(msg_type):
-            self.field(t, f"{expr}.{name}")
+            # rosidl_generator_py keeps field x in slot _x behind a property that returns it: the slot,
+            # read directly, saves a Python call per field (the property where a class differs).
+            attribute = f"_{name}" if f"_{name}" in slots else name
+            self.field(t, f"{expr}.{attribute}")
 
     def field(self, t: Any, expr: str) -> None:
         if isinstance(t, idl.BasicType):
@@ -214,13 +260,10 @@ class _Generator:
             raise Unsupported(type(t).__name__)
 
     def string(self, value: str) -> None:
-        data = self.var(f"{value}.encode()")
         self.align(4)
-        self.fmt.append("I")
-        self.args.append(f"len({data}) + 1")
         self.flush()
-        self.emit(f"buf += {data}")
-        self.emit("buf.append(0)")
+        # Length, bytes and NUL in one piece, kept per string: frame ids and rotor names repeat.
+        self.emit(f"buf += _strings.get({value}) or _string({value})")
         self.forget()
 
     def array(self, t: idl.Array, value: str) -> None:
@@ -229,7 +272,11 @@ class _Generator:
             size = _NUMBERS[item.typename][1]
             self.align(size)
             self.flush()
-            arr = self.var(f"_np.asarray({value}, {_DTYPES[item.typename]!r})")
+            dt = f"_DT_{item.typename}"
+            # rclpy keeps fixed arrays of numbers as numpy arrays of their dtype: no conversion then.
+            arr = self.var(
+                f"{value} if type({value}) is _ndarray and {value}.dtype is {dt} else _np.asarray({value}, {dt})"
+            )
             self.emit(f"if {arr}.shape != ({t.size},):")
             self.emit(f"    raise ValueError('expected {t.size} elements, got ' + str({arr}.shape))")
             self.emit(f"buf += {arr}.tobytes()")
@@ -252,7 +299,15 @@ class _Generator:
             self.indent += 1
             if size > 1:
                 self.emit(f"buf += _Z[:-(len(buf) - 4) % {size}]")
-            self.emit(f"buf += _np.asarray({value}, {_DTYPES[item.typename]!r}).tobytes()")
+            code = _ARRAY_CODES.get(item.typename)
+            if code is not None and _LITTLE:
+                # rclpy keeps sequences of numbers as array.array: its bytes are the wire's.
+                self.emit(
+                    f"buf += {value}.tobytes() if type({value}) is _array and {value}.typecode == {code!r} else "
+                    f"_np.asarray({value}, _DT_{item.typename}).tobytes()"
+                )
+            else:
+                self.emit(f"buf += _np.asarray({value}, _DT_{item.typename}).tobytes()")
             self.indent -= 1
             self.forget()
             return
@@ -270,9 +325,6 @@ class _Generator:
         if isinstance(item, idl.NamespacedType):
             self.emit(f"{self.nested(_message_class(item))}({element}, buf)")
         else:
-            self.emit(f"_b = {element}.encode()")
             self.emit("buf += _Z[:-(len(buf) - 4) % 4]")
-            self.emit("buf += _U32.pack(len(_b) + 1)")
-            self.emit("buf += _b")
-            self.emit("buf.append(0)")
+            self.emit(f"buf += _strings.get({element}) or _string({element})")
         self.indent -= 1

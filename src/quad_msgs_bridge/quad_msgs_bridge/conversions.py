@@ -10,6 +10,7 @@ The encoders build their messages with fastmsg (no rosidl constructor).
 
 from __future__ import annotations
 
+import array
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -44,7 +45,7 @@ def ns_to_stamp(ns: int) -> Time:
 
 
 def stamp_to_ns(stamp: Time) -> int:
-    return stamp.sec * NS + stamp.nanosec  # both ints already: Time's fields are typed int32/uint32
+    return stamp._sec * NS + stamp._nanosec  # slots, as in the decoders below
 
 
 def clock_msg(ns: int) -> Clock:
@@ -114,20 +115,22 @@ def imu_msg(
 
 
 def imu_values(msg: Imu) -> ImuValues:
-    # Written out: this runs twice per step, and a helper call costs more than the field reads.
-    g, a = msg.angular_velocity, msg.linear_acceleration
-    gyro, acc = (g.x, g.y, g.z), (a.x, a.y, a.z)
-    if msg.orientation_covariance[0] != -1.0:
-        q = msg.orientation
-        orientation: Quat | None = (q.x, q.y, q.z, q.w)
+    # Written out, and read from the slots behind rosidl's properties (field x lives in _x,
+    # test_conversions checks it against the properties): this runs twice per step, where a
+    # helper or property call costs more than the number it returns.
+    g, a = msg._angular_velocity, msg._linear_acceleration
+    gyro, acc = (g._x, g._y, g._z), (a._x, a._y, a._z)
+    if msg._orientation_covariance[0] != -1.0:
+        q = msg._orientation
+        orientation: Quat | None = (q._x, q._y, q._z, q._w)
         finite = all(map(_isfinite, gyro + acc + orientation))  # type: ignore[operator]
     else:
         orientation = None
         finite = all(map(_isfinite, gyro + acc))
     if not finite:
         raise MessageError("Imu message holds NaN or Inf")
-    stamp = msg.header.stamp
-    return ImuValues(stamp.sec * NS + stamp.nanosec, gyro, acc, orientation)
+    stamp = msg._header._stamp
+    return ImuValues(stamp._sec * NS + stamp._nanosec, gyro, acc, orientation)
 
 
 def read_imu(msg: Imu) -> ImuReading:
@@ -178,14 +181,14 @@ def odometry_msg(
 
 
 def odometry_values(msg: Odometry) -> OdometryValues:
-    pose, twist = msg.pose.pose, msg.twist.twist
-    p, q, v, w = pose.position, pose.orientation, twist.linear, twist.angular
-    position, orientation = (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
-    linear, angular = (v.x, v.y, v.z), (w.x, w.y, w.z)
+    pose, twist = msg._pose._pose, msg._twist._twist  # slots, as in imu_values
+    p, q, v, w = pose._position, pose._orientation, twist._linear, twist._angular
+    position, orientation = (p._x, p._y, p._z), (q._x, q._y, q._z, q._w)
+    linear, angular = (v._x, v._y, v._z), (w._x, w._y, w._z)
     if not all(map(_isfinite, position + orientation + linear + angular)):
         raise MessageError("Odometry message holds NaN or Inf")
-    stamp = msg.header.stamp
-    return OdometryValues(stamp.sec * NS + stamp.nanosec, position, orientation, linear, angular)
+    stamp = msg._header._stamp
+    return OdometryValues(stamp._sec * NS + stamp._nanosec, position, orientation, linear, angular)
 
 
 def read_odometry(msg: Odometry) -> OdometryReading:
@@ -216,18 +219,18 @@ def speeds_values(msg: JointState, names: Sequence[str]) -> tuple[int, list[floa
     ``name`` may be empty (then the order is the contract's); if given it must
     match exactly, so a client with its rotors numbered differently is told.
     """
-    velocity = msg.velocity
+    velocity, given = msg._velocity, msg._name  # slots, as in imu_values
     n = len(names)
     if len(velocity) != n:
         raise MessageError(f"expected {n} rotor speeds, got {len(velocity)}")
-    if len(msg.name) and list(msg.name) != list(names):
-        raise MessageError(f"rotor names must be {list(names)} in that order, got {list(msg.name)}")
-    speeds = [float(v) for v in velocity]
+    if len(given) and list(given) != list(names):
+        raise MessageError(f"rotor names must be {list(names)} in that order, got {list(given)}")
+    speeds = velocity.tolist() if type(velocity) is array.array else [float(v) for v in velocity]
     if not _finite(speeds):
         raise MessageError("rotor speeds hold NaN or Inf")
     if min(speeds) < 0.0:
         raise MessageError(f"rotor speeds must be >= 0 rad/s, got {[round(v, 3) for v in speeds]}")
-    return stamp_to_ns(msg.header.stamp), speeds
+    return stamp_to_ns(msg._header._stamp), speeds
 
 
 def read_speeds(msg: JointState, names: Sequence[str]) -> tuple[int, np.ndarray]:
@@ -261,17 +264,17 @@ def setpoint_msg(*, stamp_ns: int, altitude: float, orientation: Vector, x: floa
 
 
 def setpoint_values(msg: PoseStamped) -> SetpointValues:
-    pose = msg.pose
-    o = pose.orientation
-    x, y, qz, w = o.x, o.y, o.z, o.w
-    z = float(pose.position.z)
+    pose = msg._pose  # slots, as in imu_values
+    o = pose._orientation
+    x, y, qz, w = o._x, o._y, o._z, o._w
+    z = float(pose._position._z)
     if not (_isfinite(x) and _isfinite(y) and _isfinite(qz) and _isfinite(w) and _isfinite(z)):
         raise MessageError("setpoint holds NaN or Inf")
     norm = math.hypot(x, y, qz, w)
     if abs(norm - 1.0) > 1e-3:
         raise MessageError(f"setpoint orientation must be a unit quaternion, norm is {norm:.4f}")
-    stamp = msg.header.stamp
-    return SetpointValues(stamp.sec * NS + stamp.nanosec, z, (x / norm, y / norm, qz / norm, w / norm))
+    stamp = msg._header._stamp
+    return SetpointValues(stamp._sec * NS + stamp._nanosec, z, (x / norm, y / norm, qz / norm, w / norm))
 
 
 def read_setpoint(msg: PoseStamped) -> SetpointReading:

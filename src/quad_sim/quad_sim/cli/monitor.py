@@ -155,8 +155,8 @@ class Monitor(ComposableNode):
         arrived = self._arrived
 
         def take(msg: Any) -> None:
-            stamp = msg.header.stamp
-            arrived(record, stamp.sec * 1_000_000_000 + stamp.nanosec)
+            stamp = msg._header._stamp  # the slots behind the properties (see the handlers)
+            arrived(record, stamp._sec * 1_000_000_000 + stamp._nanosec)
             handler(record, msg)
 
         return take
@@ -250,28 +250,32 @@ def _at_once(record: Record, handler: Callable[[Record, Any], None]) -> Callable
     return keep
 
 
-def _on_odom(record: Record, msg: object) -> None:
-    # Raw fields, not read_odometry: a monitor must keep even a NaN it is shown.
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation  # type: ignore[attr-defined]
-    v, w = msg.twist.twist.linear, msg.twist.twist.angular  # type: ignore[attr-defined]
-    row = [p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z]
-    record.odom.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
+# The handlers read rosidl's slots (field x lives in _x) rather than its properties: they run for
+# every message of a run, and a property call costs more than the number it returns.
 
 
-def _on_estimate(record: Record, msg: object) -> None:
-    q = msg.orientation  # type: ignore[attr-defined]
-    record.estimate.add(conversions.stamp_to_ns(msg.header.stamp), [q.x, q.y, q.z, q.w])  # type: ignore[attr-defined]
+def _on_odom(record: Record, msg: Any) -> None:
+    # Raw fields, not odometry_values: a monitor must keep even a NaN it is shown.
+    pose, twist = msg._pose._pose, msg._twist._twist
+    p, q, v, w = pose._position, pose._orientation, twist._linear, twist._angular
+    row = [p._x, p._y, p._z, q._x, q._y, q._z, q._w, v._x, v._y, v._z, w._x, w._y, w._z]
+    record.odom.add(conversions.stamp_to_ns(msg._header._stamp), row)
 
 
-def _on_speeds(record: Record, msg: object) -> None:
-    record.motor_speeds.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+def _on_estimate(record: Record, msg: Any) -> None:
+    q = msg._orientation
+    record.estimate.add(conversions.stamp_to_ns(msg._header._stamp), [q._x, q._y, q._z, q._w])
 
 
-def _on_command(record: Record, msg: object) -> None:
-    record.command.add(conversions.stamp_to_ns(msg.header.stamp), list(msg.velocity))  # type: ignore[attr-defined]
+def _on_speeds(record: Record, msg: Any) -> None:
+    record.motor_speeds.add(conversions.stamp_to_ns(msg._header._stamp), msg._velocity.tolist())
 
 
-def _on_setpoint(record: Record, msg: object) -> None:
-    q = msg.pose.orientation  # type: ignore[attr-defined]
-    row = [msg.pose.position.z, q.x, q.y, q.z, q.w]  # type: ignore[attr-defined]
-    record.setpoint.add(conversions.stamp_to_ns(msg.header.stamp), row)  # type: ignore[attr-defined]
+def _on_command(record: Record, msg: Any) -> None:
+    record.command.add(conversions.stamp_to_ns(msg._header._stamp), msg._velocity.tolist())
+
+
+def _on_setpoint(record: Record, msg: Any) -> None:
+    pose = msg._pose
+    q = pose._orientation
+    record.setpoint.add(conversions.stamp_to_ns(msg._header._stamp), [pose._position._z, q._x, q._y, q._z, q._w])
