@@ -417,3 +417,18 @@ def test_once_a_reader_outside_listened_dds_gets_every_message(graph: Graph, out
     pub.publish(Int32(data=10))
     wait_until(lambda: len(late) == 11, outside.spin, what="the late reader's live message")
     assert late == list(range(11))
+
+
+def test_full_collections_wait_for_the_end_of_the_block() -> None:
+    import gc
+
+    from quad_msgs_bridge.intra import full_collections_deferred
+
+    before = gc.get_threshold()
+    with full_collections_deferred():
+        young, middle, old = gc.get_threshold()
+        assert (young, middle) == before[:2] and old >= 10**9
+    assert gc.get_threshold() == before
+    with pytest.raises(RuntimeError, match=r"^inside$"), full_collections_deferred():
+        raise RuntimeError("inside")
+    assert gc.get_threshold() == before

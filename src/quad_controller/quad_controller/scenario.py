@@ -84,7 +84,6 @@ class Scenario:
             raise ControllerError(f"scenario time must be a finite number >= 0 s, got {t!r}")
         return Setpoint(z=_at(self.altitude, t), roll=_at(self.roll, t), pitch=_at(self.pitch, t), yaw=_at(self.yaw, t))
 
-
     def held_over(self, t: float) -> tuple[float, float]:
         """[start, end) in s around sim time t over which no channel's setpoint changes (end inf after the last)."""
         start, end = 0.0, math.inf

@@ -12,6 +12,7 @@ Usage, for nodes composed into one process::
 See docs/intra-process.md.
 """
 
+from .collection import full_collections_deferred
 from .endpoints import IntraPublisher, LocalSubscription
 from .executor import IntraProcessExecutor, events_executor
 from .manager import IntraProcess, IntraProcessError, NodeCost
@@ -26,4 +27,5 @@ __all__ = [
     "LocalSubscription",
     "NodeCost",
     "events_executor",
+    "full_collections_deferred",
 ]
