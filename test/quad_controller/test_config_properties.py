@@ -115,6 +115,7 @@ class Kind:
     negative_refused: Callable[[Loc], bool]  # a number < 0 here is refused
     zero_refused: Callable[[Loc], bool]  # a 0 here is refused
     related: Callable[[Loc], tuple[str, ...]]  # other keys a range check may name for a change here
+    optional: frozenset[tuple[Loc, str]] = frozenset()  # (mapping, key): keys the file may have, absent here
 
     @cached_property
     def reference_doc(self) -> Any:
@@ -199,6 +200,7 @@ SCENARIO = Kind(
     zero_refused=lambda loc: loc[:1] == ("duration",) or ("from" in loc and loc[2] != 0),
     # A segment's start is compared with the next one's too.
     related=lambda loc: (f"{dotted(loc[:2])}[{loc[2] + 1}].from",) if "from" in loc else (),
+    optional=frozenset({((), "end_on")}),  # the paper's test has the default end_on
 )
 KINDS = [pytest.param(GAINS, id="gains"), pytest.param(SCENARIO, id="scenario")]
 
@@ -280,7 +282,7 @@ def test_an_unknown_key_anywhere_is_a_config_error_naming_it(
 ) -> None:
     where = data.draw(st.sampled_from(kind.mappings))
     doc = kind.raw
-    assume(key not in get(doc, where))
+    assume(key not in get(doc, where) and (where, key) not in kind.optional)
     get(doc, where)[key] = value
     path, result = kind.load(doc)
     assert isinstance(result, ConfigError)

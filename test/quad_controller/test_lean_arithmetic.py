@@ -17,8 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from plain_formulations import numpy_quaternion_to_euler, numpy_speeds
 
+from quad_controller.inputs import world_vertical_speed
 from quad_controller.mixer import Mixer
-from quad_controller.rotations import euler_to_matrix, quaternion_to_euler, world_vertical
+from quad_controller.rotations import euler_to_matrix, euler_to_quaternion, quaternion_to_euler
 from quad_msgs_bridge.vehicle import VehicleParams
 
 FAST = settings(max_examples=300, deadline=None, derandomize=True, database=None)
@@ -34,14 +35,23 @@ def test_quaternion_to_euler_is_bit_for_bit_the_numpy_formulation(q: list[float]
     assert quaternion_to_euler(np.array(q)) == numpy_quaternion_to_euler(np.array(q))
 
 
+TILT = st.floats(min_value=-math.radians(80.0), max_value=math.radians(80.0))
+
+
 @FAST
-@given(roll=ANGLE, pitch=ANGLE, yaw=ANGLE, v=st.lists(SPEED, min_size=3, max_size=3))
-def test_world_vertical_is_the_matrix_product_to_a_few_ulp(
+@given(roll=TILT, pitch=TILT, yaw=ANGLE, v=st.lists(SPEED, min_size=3, max_size=3))
+def test_world_vertical_speed_is_the_matrix_product_to_a_few_ulp(
     roll: float, pitch: float, yaw: float, v: list[float]
 ) -> None:
-    expected = float((euler_to_matrix(roll, pitch, yaw) @ np.array(v))[2])
+    """pid_node's vertical speed before: the Euler matrix of the odometry's quaternion times the twist.
+
+    Within 80 deg of level: towards 90 deg of pitch the Euler route itself loses digits (asin near
+    1; measured 2e-8 at exactly 90 deg), where the quaternion's row does not.
+    """
+    q = euler_to_quaternion(roll, pitch, yaw)
+    expected = float((euler_to_matrix(*quaternion_to_euler(q)) @ np.array(v))[2])
     scale = max(abs(x) for x in v) or 1.0
-    assert abs(world_vertical(roll, pitch, v) - expected) <= 4 * math.ulp(scale)
+    assert abs(world_vertical_speed(q, v) - expected) <= 8 * math.ulp(scale)
 
 
 @pytest.fixture(scope="module")

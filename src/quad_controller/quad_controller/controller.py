@@ -110,10 +110,16 @@ class AltitudeAttitudeController:
         self.last_angular_acceleration: tuple[float, float, float] = (0.0, 0.0, 0.0)  # rad/s^2
         self.last_thrust = 0.0  # N, requested (before mixer saturation)
         self.last_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)  # N m, requested
-        self.last_speeds = np.full(len(self.params.rotors), self.params.hover_speed)
+        self.last_speeds = np.full(len(self.params.rotors), self.params.hover_speed)  # of update()
 
     def update(self, setpoint: Setpoint, state: ControllerInput, dt: float) -> np.ndarray:
         """Rotor speed commands (rad/s) for one control step of length dt (s)."""
+        speeds = np.array(self.command(setpoint, state, dt))
+        self.last_speeds = speeds
+        return speeds
+
+    def command(self, setpoint: Setpoint, state: ControllerInput, dt: float) -> list[float]:
+        """update() as a list of floats, what the command message carries (no array on the way)."""
         if not isinstance(setpoint, Setpoint) or not isinstance(state, ControllerInput):
             raise ControllerError("update() takes a Setpoint and a ControllerInput")
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0.0:
@@ -135,11 +141,10 @@ class AltitudeAttitudeController:
         )
         ix, iy, iz = self._inertia
         torque = (ix * u[0], iy * u[1], iz * u[2])
-        speeds = self.mixer.speeds(thrust, torque)
+        speeds = self.mixer.speeds_list(thrust, torque)
 
         self.last_acceleration = u_z
         self.last_angular_acceleration = u
         self.last_thrust = thrust
         self.last_torque = torque
-        self.last_speeds = speeds
         return speeds

@@ -60,11 +60,15 @@ class Mixer:
         return self.allocation @ (w * w)
 
     def speeds(self, thrust: float, torque: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Rotor speeds (rad/s) for a total thrust (N) and body torque (N m), saturated.
+        """Rotor speeds (rad/s) for a total thrust (N) and body torque (N m), saturated."""
+        return np.array(self.speeds_list(thrust, torque))
+
+    def speeds_list(self, thrust: float, torque: Sequence[float] | np.ndarray) -> list[float]:
+        """speeds() as a list of floats (what a command message carries).
 
         The unsaturated case (nearly every step) in plain floats: A^-1 [T, tau] summed in
         order, where the matrix product would sum in BLAS's order; the two agree to the
-        last bits (test_mixer.py).
+        last bits (test_lean_arithmetic.py).
         """
         try:
             t = float(thrust)
@@ -78,8 +82,9 @@ class Mixer:
         lo, hi = self._lo, self._hi
         w2 = [a * t + b * tx + c * ty + d * tz for a, b, c, d in self._rows]
         if min(w2) < lo or max(w2) > hi:
-            return np.sqrt(np.clip(self._saturate(t, np.array([tx, ty, tz])), lo, hi))
-        return np.array([math.sqrt(v) for v in w2])
+            saturated: list[float] = np.sqrt(np.clip(self._saturate(t, np.array([tx, ty, tz])), lo, hi)).tolist()
+            return saturated
+        return [math.sqrt(v) for v in w2]
 
     def _saturate(self, thrust: float, tau: np.ndarray) -> np.ndarray:
         t = min(max(thrust, self.n * self._ct * self._lo), self.n * self._ct * self._hi)

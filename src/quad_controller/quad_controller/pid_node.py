@@ -24,9 +24,9 @@ from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 from quad_msgs_bridge.vehicle import load_vehicle
 
-from .controller import AltitudeAttitudeController, ControllerInput, Setpoint
+from .controller import AltitudeAttitudeController, Setpoint
 from .gains import load_gains
-from .rotations import quaternion_to_euler, world_vertical
+from .inputs import controller_input, setpoint_record
 
 
 class AttitudeSource(enum.Enum):
@@ -151,25 +151,26 @@ class PidNode(ComposableNode):
             return
         if self.wait_for_setpoint and sp.stamp_ns != t:
             return
-        true_roll, true_pitch, true_yaw = _euler(odom.orientation)
         if self.source is AttitudeSource.FILTER:
             imu = self.imu
             if imu is None or imu.stamp_ns != t or imu.orientation is None:
                 return
-            roll, pitch, yaw = _euler(imu.orientation)
-            p, q, r = imu.angular_velocity
+            attitude, rates = imu.orientation, imu.angular_velocity
         else:
-            roll, pitch, yaw = true_roll, true_pitch, true_yaw
-            p, q, r = odom.angular_velocity
-        if math.isnan(roll) or math.isnan(true_roll):
+            attitude, rates = odom.orientation, odom.angular_velocity
+        state = controller_input(
+            attitude=attitude,
+            rates=rates,
+            altitude=odom.position[2],
+            orientation=odom.orientation,
+            body_velocity=odom.linear_velocity,
+        )
+        if state is None:
             self.log.warn("zero-quaternion", f"an orientation at {t} ns is all zeros; no command")
             return
-        # The twist is in base_link; the altitude loop wants the world vertical speed.
-        vz = world_vertical(true_roll, true_pitch, odom.linear_velocity)
-        state = ControllerInput(roll=roll, pitch=pitch, yaw=yaw, p=p, q=q, r=r, z=odom.position[2], vz=vz)
         setpoint = self._setpoint_record(sp)
         dt = 0.0 if self.last_ns is None else (t - self.last_ns) * 1e-9
-        speeds = self.controller.update(setpoint, state, dt)
+        speeds = self.controller.command(setpoint, state, dt)
         if not all(map(math.isfinite, speeds)):
             self.log.warn("nan", f"controller produced {speeds}; not sent")
             return
@@ -181,17 +182,9 @@ class PidNode(ComposableNode):
         """The controller's Setpoint; a scenario holds each value for many steps, so it is kept."""
         key = (sp.altitude, sp.orientation)
         if key != self._setpoint_key:
-            sp_roll, sp_pitch, sp_yaw = quaternion_to_euler(sp.orientation)
-            self._setpoint = Setpoint(z=sp.altitude, roll=sp_roll, pitch=sp_pitch, yaw=sp_yaw)
+            self._setpoint = setpoint_record(sp.altitude, sp.orientation)
             self._setpoint_key = key
         return self._setpoint
-
-
-def _euler(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
-    """quaternion_to_euler, NaN for an all-zero quaternion (a message may carry one) instead of raising."""
-    if not (q[0] or q[1] or q[2] or q[3]):
-        return math.nan, math.nan, math.nan
-    return quaternion_to_euler(q)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -67,16 +67,6 @@ def euler_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
-def world_vertical(roll: float, pitch: float, body: Sequence[float]) -> float:
-    """The world z component of a body-frame vector: the last row of euler_to_matrix (no yaw in it).
-
-    Summed in order; the matrix product sums in BLAS's order, so the two agree to
-    the last bits only (within 4 ulp of the vector's size, tested).
-    """
-    cp = math.cos(pitch)
-    return -math.sin(pitch) * body[0] + cp * math.sin(roll) * body[1] + cp * math.cos(roll) * body[2]
-
-
 def euler_rates(roll: float, pitch: float, rates: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
     """(roll, pitch, yaw) rates from body rates (p, q, r): the paper's sec. III matrix."""
     p, q, r = float(rates[0]), float(rates[1]), float(rates[2])

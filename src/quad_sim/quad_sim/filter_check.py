@@ -32,10 +32,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from quad_controller.complementary import ComplementaryFilter
-from quad_controller.controller import AltitudeAttitudeController, ControllerInput, Setpoint
+from quad_controller.controller import AltitudeAttitudeController
 from quad_controller.gains import ControllerGains
-from quad_controller.rotations import euler_to_matrix, euler_to_quaternion, quaternion_to_euler
+from quad_controller.inputs import controller_input, setpoint_record
+from quad_controller.rotations import euler_to_quaternion, quaternion_to_euler
 from quad_controller.scenario import Scenario
+from quad_msgs_bridge.conversions import setpoint_msg, setpoint_values
 
 from .backend import BackendKind, make_backend
 from .imu_noise import ImuNoise
@@ -138,19 +140,28 @@ def _loop(
         t_ns = frame.stamp_ns
         dt = 0.0 if last_ns is None else (t_ns - last_ns) * 1e-9
         imu, odom = frame.imu, frame.odometry
-        att = filt.update(imu.angular_velocity, imu.linear_acceleration, dt)
+        gyro = imu.angular_velocity.tolist()  # as imu/data_raw carries it
+        att = filt.update(gyro, imu.linear_acceleration.tolist(), dt)
         # pid_node reads the attitude from imu/data's quaternion, not from the filter's angles.
-        roll, pitch, yaw = quaternion_to_euler(att.quaternion())
-        true_roll, true_pitch, true_yaw = quaternion_to_euler(odom.orientation)
+        attitude = att.quaternion()
+        roll, pitch, _ = quaternion_to_euler(attitude)
+        true_roll, true_pitch, _ = quaternion_to_euler(odom.orientation)
         rows.append((t_ns * 1e-9, true_roll, true_pitch, roll, pitch))
         if t_ns >= duration_ns:  # sim_node publishes the last frame and stops
             break
-        vz = float((euler_to_matrix(true_roll, true_pitch, true_yaw) @ odom.linear_velocity)[2])
-        p, q, r = (float(v) for v in imu.angular_velocity)
-        state = ControllerInput(roll=roll, pitch=pitch, yaw=yaw, p=p, q=q, r=r, z=float(odom.position[2]), vz=vz)
+        state = controller_input(
+            attitude=attitude,
+            rates=gyro,
+            altitude=float(odom.position[2]),
+            orientation=odom.orientation.tolist(),
+            body_velocity=odom.linear_velocity.tolist(),
+        )
+        assert state is not None  # the simulator's quaternions are unit
         sp = scenario.setpoint_at(t_ns * 1e-9)
-        sp_roll, sp_pitch, sp_yaw = quaternion_to_euler(euler_to_quaternion(sp.roll, sp.pitch, sp.yaw))
-        command = ctrl.update(Setpoint(z=sp.z, roll=sp_roll, pitch=sp_pitch, yaw=sp_yaw), state, dt)
+        # The setpoint as pid_node gets it: through the message, whose decoder normalises the quaternion.
+        message = setpoint_msg(stamp_ns=t_ns, altitude=sp.z, orientation=euler_to_quaternion(sp.roll, sp.pitch, sp.yaw))
+        decoded = setpoint_values(message)
+        command = ctrl.command(setpoint_record(decoded.altitude, decoded.orientation), state, dt)
         last_ns = t_ns
         frame = sim.step(command)
     t, roll, pitch, roll_est, pitch_est = np.array(rows).T

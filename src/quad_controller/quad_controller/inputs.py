@@ -1,0 +1,63 @@
+"""What the controller sees, from what the topics carry: pid_node's reading of its inputs.
+
+One function for the node and for the in-process replay of the graph
+(quad_sim.filter_check), so that the replay does the node's arithmetic in the
+node's order and gives its figures.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from .controller import ControllerInput, Setpoint
+from .rotations import Quat, quaternion_to_euler
+
+Vec3 = Sequence[float]
+
+
+def world_vertical_speed(orientation: Quat, body_velocity: Vec3) -> float:
+    """The world z component of a body-frame velocity: the last row of R(q) of the normalised q.
+
+    No trigonometry: the row is 2(xz - wy), 2(yz + wx), 1 - 2(x^2 + y^2). It agrees with the
+    row of the Euler matrix of the same quaternion to a few ulp (test_inputs.py).
+    """
+    x, y, z, w = orientation
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    vx, vy, vz = body_velocity
+    return 2.0 * (x * z - w * y) * vx + 2.0 * (y * z + w * x) * vy + (1.0 - 2.0 * (x * x + y * y)) * vz
+
+
+def controller_input(
+    *,
+    attitude: Quat,
+    rates: Vec3,
+    altitude: float,
+    orientation: Quat,
+    body_velocity: Vec3,
+) -> ControllerInput | None:
+    """The controller's state: roll, pitch, yaw of ``attitude`` (imu/data's quaternion, or the
+    odometry's for ground truth), body ``rates``, the odometry's altitude and world vertical speed
+    (from its ``orientation`` and base_link ``body_velocity``). None for an all-zero quaternion,
+    which a message may carry and no rotation is."""
+    if not any(attitude) or not any(orientation):
+        return None
+    roll, pitch, yaw = quaternion_to_euler(attitude)
+    p, q, r = rates
+    return ControllerInput(
+        roll=roll,
+        pitch=pitch,
+        yaw=yaw,
+        p=p,
+        q=q,
+        r=r,
+        z=altitude,
+        vz=world_vertical_speed(orientation, body_velocity),
+    )
+
+
+def setpoint_record(altitude: float, orientation: Quat) -> Setpoint:
+    """The controller's Setpoint from the setpoint topic: altitude and the attitude's Euler angles."""
+    roll, pitch, yaw = quaternion_to_euler(orientation)
+    return Setpoint(z=altitude, roll=roll, pitch=pitch, yaw=yaw)
