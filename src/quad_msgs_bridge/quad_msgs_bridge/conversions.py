@@ -75,8 +75,8 @@ def _vector3(v: Vector) -> Vector3:
 
 
 def _quaternion(q: Vector) -> Quat:
-    x, y, z, w = (float(c) for c in q)
-    return (x, y, z, w)
+    x, y, z, w = q
+    return (float(x), float(y), float(z), float(w))
 
 
 # -- imu ----------------------------------------------------------------------------------------

@@ -36,6 +36,9 @@ class IntraPublisher(Publisher):
     _topic: Topic
     _ready: deque[LocalSubscription]
     _matched: list[LocalSubscription]
+    _object_queues: list[Callable[[Any], None]]
+    _object_subs: list[LocalSubscription]
+    _raw_subs: list[LocalSubscription]
     _twins: int
     _to_dds: bool
     _dds_readers: Callable[[], int]
@@ -48,6 +51,7 @@ class IntraPublisher(Publisher):
         self._topic = intra.topic(resolved_name)
         self._ready = intra.ready
         self._matched = []
+        self._object_queues, self._object_subs, self._raw_subs = [], [], []
         self._twins = 0
         self._to_dds = False
         self._dds_readers = self.handle.get_subscription_count
@@ -64,6 +68,10 @@ class IntraPublisher(Publisher):
 
     def match(self, subscriptions: list[LocalSubscription]) -> None:
         self._matched = subscriptions
+        # Split once here, not asked per message: who takes the object, who the bytes.
+        self._object_queues = [sub.queue.append for sub in subscriptions if not sub.raw]
+        self._object_subs = [sub for sub in subscriptions if not sub.raw]
+        self._raw_subs = [sub for sub in subscriptions if sub.raw]
         # The local DDS readers this publisher's DDS twin is matched with (DDS matches them
         # exactly when the intra-process path does): what its matched count holds beyond
         # the readers outside the process.
@@ -91,15 +99,17 @@ class IntraPublisher(Publisher):
         data: bytes | None = None
         matched = self._matched
         if matched:
-            ready = self._ready
-            for sub in matched:
-                if sub.raw:
-                    if data is None:
-                        data = self._serialize(msg)
+            # In matching order (the order DDS would deliver in does not matter: one queue each);
+            # the FIFO gets one entry per message handed over.
+            for append in self._object_queues:
+                append(msg)
+            self._ready.extend(self._object_subs)
+            raws = self._raw_subs
+            if raws:
+                data = self._serialize(msg)
+                for sub in raws:
                     sub.queue.append(data)
-                else:
-                    sub.queue.append(msg)
-                ready.append(sub)
+                self._ready.extend(raws)
         # The DDS handle's own count of matched readers (Publisher.get_subscription_count's
         # context manager would triple the cost of this check, made on every publish).
         # Once a reader outside was matched, DDS gets every message for the rest of the run:
@@ -164,7 +174,7 @@ class LocalSubscription:
         self.callback: Callable[[Any], None] = _with_info(callback) if with_info else callback
 
     def configure(self, qos: QoSProfile) -> None:
-        """The QoS the DDS twin ended up with (parameter overrides applied)."""
+        """The QoS the DDS twin ended up with (parameter overrides applied); before it is registered."""
         self.qos = qos
         self.queue = deque(maxlen=queue_depth(qos))
 

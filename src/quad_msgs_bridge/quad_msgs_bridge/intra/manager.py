@@ -206,6 +206,7 @@ class IntraProcess:
 
     def remove_subscription(self, sub: LocalSubscription) -> None:
         sub.closed = True
+        sub.queue.clear()  # what was handed over but not delivered goes with it
         topic = self.topics.get(sub.resolved_name)
         if topic is not None and sub in topic.subscriptions:
             topic.subscriptions.remove(sub)
@@ -266,8 +267,8 @@ class IntraProcess:
         while ready and (budget is None or delivered < budget):
             sub = ready.popleft()
             queue = sub.queue
-            if not queue or sub.closed:
-                continue  # dropped by its depth, or its subscription is gone
+            if not queue:
+                continue  # dropped by its depth, or its subscription is gone (its queue cleared)
             msg: Any = queue.popleft()
             start = clock()
             sub.callback(msg)
