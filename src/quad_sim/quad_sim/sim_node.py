@@ -419,15 +419,20 @@ class SimNode(ComposableNode):
     ) -> bool:
         """Spin until ``done()``, re-sending ``frames`` every resend_period; False after ``timeout``
         (default lockstep_timeout) wall seconds."""
+        if done():
+            return True  # answered already: nothing to wait for
+        settings = self.settings
+        limit = settings.lockstep_timeout if timeout is None else timeout
+        wait = min(0.02, settings.resend_period)
         start = last_sent = time.monotonic()
         while not done():
-            executor.spin_once(timeout_sec=min(0.02, self.settings.resend_period))
+            executor.spin_once(timeout_sec=wait)
             if not self._running():
                 return True
             now = time.monotonic()
-            if now - start > (self.settings.lockstep_timeout if timeout is None else timeout):
+            if now - start > limit:
                 return False
-            if now - last_sent >= self.settings.resend_period:
+            if now - last_sent >= settings.resend_period:
                 # Whoever joined late (or whose discovery was not done) missed
                 # this step: send it again with the same stamp.
                 self.publish(frames)

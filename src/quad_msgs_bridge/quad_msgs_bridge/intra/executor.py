@@ -28,6 +28,9 @@ from .manager import IntraProcess
 INNER_POLL_PERIOD = 0.01
 
 
+_get_ident = threading.get_ident
+
+
 def events_executor(context: Context | None = None) -> Executor:
     from rclpy.experimental import EventsExecutor
 
@@ -95,12 +98,12 @@ class IntraProcessExecutor(Executor):
         return nodes
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        managers = self._managers
-        ident = threading.get_ident()
+        ident = _get_ident()
         pending = False
-        for manager in managers:
+        for manager in self._managers:
             manager.spinning_on(ident)
-            pending = pending or bool(manager.ready)
+            if manager.ready:
+                pending = True
         if pending:
             self._deliver()
             now = time.monotonic()
