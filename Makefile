@@ -1,5 +1,6 @@
 # make fly  - the paper's test flight (sets everything up first)
 # make test - lint, type check and the test suite (sets everything up first)
+# make check - lint, type check and the unit tests (no ROS graphs), the fast inner loop
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -13,7 +14,7 @@ BENCH_ARGS ?=
 # DDS stays on loopback unless the caller chose otherwise (DESIGN.md pitfall 10).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup fly test bench lint typecheck pytest clean
+.PHONY: setup fly test check bench lint typecheck pytest clean
 
 setup: $(WS_STAMP)
 
@@ -49,6 +50,10 @@ pytest: setup
 	$(BIN)/pytest $(PYTEST_ARGS)
 
 test: lint typecheck pytest
+
+# Under two minutes on two cores: the unit tests in parallel, no integration tests.
+check: lint typecheck
+	$(BIN)/pytest -q -m "not integration" -n 2
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log
