@@ -58,14 +58,6 @@ def _header(stamp_ns: int, frame_id: str) -> Header:
     return fastmsg.header(sec, nanosec, frame_id)
 
 
-def _vec(v: object) -> Vec3:
-    return (float(v.x), float(v.y), float(v.z))  # type: ignore[attr-defined]
-
-
-def _quat(q: object) -> Quat:
-    return (float(q.x), float(q.y), float(q.z), float(q.w))  # type: ignore[attr-defined]
-
-
 def _finite(values: Sequence[float]) -> bool:
     return all(map(_isfinite, values))
 

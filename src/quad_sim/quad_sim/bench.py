@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from .pybullet_backend import PyBulletBackend
 from .sensor_config import load_sensors
 from .sensors import IdealNoise, Imu, NoiseModel
 from .simulator import PeriodReadings, Simulator
+
+if TYPE_CHECKING:
+    from .multi_simulator import MultiSimulator
 
 QUADSIM = str(Path(sys.executable).with_name("quadsim"))
 
@@ -129,19 +132,24 @@ def period_split_us(*, noise: str = "adis16448", periods: int = 3000) -> dict[st
     return {"step": step * 1e6, "engine": engine * 1e6, "sensors": sensors * 1e6}
 
 
-def vehicles_steps_per_second(n: int, *, seconds: float = 1.0) -> float:
-    """Physics steps per second of n hovering vehicles in one world (MultiSimulator), no ROS."""
+def _hovering_swarm(n: int) -> MultiSimulator:
+    """n Hummingbirds hovering in one world, in a grid 1 m apart, ideal IMUs."""
     from .formation import Formation, formation_positions
     from .multi_simulator import MultiSimulator
 
     params = load_vehicle(default_vehicle())
-    sim = MultiSimulator(
+    return MultiSimulator(
         params,
         n,
         initial_positions=formation_positions(n, Formation.GRID, 1.0, z=1.0),
         initial_rotor_speed=params.hover_speed,
     )
-    hover = [np.full(4, params.hover_speed)] * n
+
+
+def vehicles_steps_per_second(n: int, *, seconds: float = 1.0) -> float:
+    """Physics steps per second of n hovering vehicles in one world (MultiSimulator), no ROS."""
+    sim = _hovering_swarm(n)
+    hover = [np.full(4, sim.params.hover_speed)] * n
     try:
         return _rate(lambda: sim.step(hover), seconds=seconds, per_call=sim.substeps)
     finally:
@@ -183,21 +191,13 @@ def rotorpy_steps_per_second(*, seconds: float = 1.0) -> float | None:
 def physics_step_us(*, vehicles: int = 1, periods: int = 2000) -> float:
     """One control period of the physics alone (Simulator.step, or MultiSimulator.step for several),
     ideal IMU as the paper's test flies it, hovering: the unit of the graph's targets, us."""
+    sim: Simulator | MultiSimulator
     if vehicles == 1:
         sim, _ = _hovering("ideal")
         command: Any = [sim.params.hover_speed] * len(sim.params.rotors)
     else:
-        from .formation import Formation, formation_positions
-        from .multi_simulator import MultiSimulator
-
-        params = load_vehicle(default_vehicle())
-        sim = MultiSimulator(  # type: ignore[assignment]
-            params,
-            vehicles,
-            initial_positions=formation_positions(vehicles, Formation.GRID, 1.0, z=1.0),
-            initial_rotor_speed=params.hover_speed,
-        )
-        command = [[params.hover_speed] * len(params.rotors)] * vehicles
+        sim = _hovering_swarm(vehicles)
+        command = [[sim.params.hover_speed] * len(sim.params.rotors)] * vehicles
     try:
         sim.step(command)
         start = time.perf_counter()

@@ -419,8 +419,6 @@ class SimNode(ComposableNode):
     ) -> bool:
         """Spin until ``done()``, re-sending ``frames`` every resend_period; False after ``timeout``
         (default lockstep_timeout) wall seconds."""
-        if done():
-            return True  # answered already: nothing to wait for
         settings = self.settings
         limit = settings.lockstep_timeout if timeout is None else timeout
         wait = min(0.02, settings.resend_period)

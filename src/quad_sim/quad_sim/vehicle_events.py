@@ -89,17 +89,31 @@ class VehicleEvent:
 
 def tilt_angle(state: RigidBodyState) -> float:
     """Angle between body z and world z, rad in [0, pi]."""
-    r = state.rotation
-    # atan2 of the body z axis's horizontal and vertical parts: accurate at every angle,
-    # where acos(r[2, 2]) loses precision near 0 and pi.
-    return math.atan2(math.hypot(float(r[0, 2]), float(r[1, 2])), float(r[2, 2]))
+    return _tilt(_rotation(state))
 
 
 def lowest_point_height(state: RigidBodyState, body_size: tuple[float, float, float]) -> float:
     """World z of the lowest corner of the body box (m): z - sum_j |R[2, j]| * half_size_j."""
-    r = state.rotation
-    drop = sum(abs(float(r[2, j])) * 0.5 * body_size[j] for j in range(3))
-    return float(state.position[2]) - drop
+    return _lowest(state, _rotation(state), body_size)
+
+
+# Both in plain floats from rotation_entries, the numbers state.rotation is built from: they
+# run on every step of every vehicle, where a 3x3 array per call costs more than the arithmetic.
+
+
+def _rotation(state: RigidBodyState) -> list[float]:
+    return rotation_entries(*state.orientation.tolist())
+
+
+def _tilt(r: list[float]) -> float:
+    # atan2 of the body z axis's horizontal and vertical parts: accurate at every angle,
+    # where acos(r[2, 2]) loses precision near 0 and pi.
+    return math.atan2(math.hypot(r[2], r[5]), r[8])
+
+
+def _lowest(state: RigidBodyState, r: list[float], body_size: tuple[float, float, float]) -> float:
+    sx, sy, sz = body_size
+    return float(state.position[2]) - (abs(r[6]) * 0.5 * sx + abs(r[7]) * 0.5 * sy + abs(r[8]) * 0.5 * sz)
 
 
 class EventDetector:
@@ -141,11 +155,8 @@ class EventDetector:
     def update(self, stamp_ns: int, state: RigidBodyState) -> list[VehicleEvent]:
         """Events that start at this state (at most one of each kind per reset), CRASH first."""
         events: list[VehicleEvent] = []
-        # lowest_point_height and tilt_angle in plain floats, from one set of rotation
-        # entries (the same arithmetic: this runs on every step of every vehicle).
-        r = rotation_entries(*state.orientation.tolist())
-        sx, sy, sz = self._body_size
-        height = float(state.position[2]) - (abs(r[6]) * 0.5 * sx + abs(r[7]) * 0.5 * sy + abs(r[8]) * 0.5 * sz)
+        r = _rotation(state)  # once, for the height and the tilt
+        height = _lowest(state, r, self._body_size)
         in_contact = height <= CONTACT_TOLERANCE  # False for NaN: a diverged state is no contact
         speed = math.hypot(*state.linear_velocity.tolist())  # hypot: no overflow at huge speeds
         limits = self._limits
@@ -159,7 +170,7 @@ class EventDetector:
             impact_speed = speed if self._speed is None else max(self._speed, speed)
             if impact_speed > limits.crash_speed:
                 events.append(self._crash(stamp_ns, impact_speed, height))
-        tilt = math.atan2(math.hypot(r[2], r[5]), r[8])
+        tilt = _tilt(r)
         if tilt > limits.flip_tilt and EventKind.FLIP not in self._reported:
             events.append(self._flip(stamp_ns, tilt))
         self._in_contact = in_contact

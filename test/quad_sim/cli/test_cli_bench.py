@@ -10,10 +10,11 @@ from typing import Any
 import pytest
 
 from quad_sim import bench as core
-from quad_sim.cli import bench, fly
+from quad_sim.cli import bench
 from quad_sim.cli.bench_report import render_markdown
 from quad_sim.cli.errors import CliError
 from quad_sim.cli.main import build_parser
+from quad_sim.cli.step_split import PER_STEP
 
 
 def test_stat_of_values() -> None:
@@ -24,9 +25,9 @@ def test_stat_of_values() -> None:
         core.Stat.of([])
 
 
-def test_the_simulators_per_step_line_is_parsed_by_fly() -> None:
+def test_the_simulators_per_step_line_is_parsed() -> None:
     line = "[INFO] [sim_node]: per step: physics 266 us, publish 1463 us, wait 1031 us (500 steps)"
-    match = fly.PER_STEP.search(line)
+    match = PER_STEP.search(line)
     assert match is not None and match.groups() == ("266", "1463", "1031", "500")
 
 

@@ -14,6 +14,7 @@ class StubMonitor:
 
     def __init__(self) -> None:
         self.sim_time = 0.0
+        self.period_ns = 2_000_000  # the 500 Hz step
         self.records = {"": object()}
         self.entries: list[tuple[int, float, float | None]] = []
 

@@ -61,3 +61,16 @@ def test_the_params_file_has_one_section_per_node_under_its_namespace(tmp_path: 
 def test_every_node_key_is_unique(n: int) -> None:
     keys = [s.key for s in specs("--vehicles", str(n))]
     assert len(keys) == len(set(keys))
+
+
+def test_the_layout_options_exclude_each_other() -> None:
+    from quad_sim.cli import fly
+    from quad_sim.cli.errors import CliError
+    from quad_sim.cli.main import build_parser
+
+    parser = build_parser()
+    with pytest.raises(SystemExit):
+        parser.parse_args(["fly", "--composed", "--isolated"])  # argparse: not allowed with
+    args = parser.parse_args(["fly", "--isolated", "--no-intra-process"])
+    with pytest.raises(CliError, match=r"^--no-intra-process is for the composed layout"):
+        fly.fly(args)

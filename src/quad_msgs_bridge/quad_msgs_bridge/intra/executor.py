@@ -48,14 +48,6 @@ class IntraProcessExecutor(Executor):
         self._wake_node: Node | None = None
         self._wake_timer: Timer | None = None
 
-    @property
-    def inner(self) -> Executor:
-        return self._inner
-
-    @property
-    def managers(self) -> list[IntraProcess]:
-        return list(self._managers)
-
     def add_node(self, node: Node) -> bool:
         added: bool = self._inner.add_node(node)
         manager = IntraProcess.of(node.context)
@@ -118,7 +110,8 @@ class IntraProcessExecutor(Executor):
         self._deliver()
 
     def spin_once_until_future_complete(self, future: Any, timeout_sec: Any = None) -> None:
-        self.spin_once(timeout_sec if isinstance(timeout_sec, (int, float)) or timeout_sec is None else 0.0)
+        # Executor.spin_until_future_complete passes a float, or a TimeoutObject that holds one.
+        self.spin_once(getattr(timeout_sec, "timeout", timeout_sec))
 
     def _deliver(self) -> None:
         for manager in self._managers:

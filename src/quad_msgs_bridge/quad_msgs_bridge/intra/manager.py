@@ -143,11 +143,6 @@ class IntraProcess:
         """The context's manager, or None when its nodes talk over DDS alone."""
         return cls._by_context.get(context)
 
-    @classmethod
-    def disable(cls, context: Context) -> None:
-        """Nodes created from now on use DDS alone; the existing ones keep their path."""
-        cls._by_context.pop(context, None)
-
     def bind(self, executor: object, waker: Callable[[], None]) -> None:
         """The executor that spins this context's nodes; one only, so delivery has one thread."""
         if self._executor is not None and self._executor is not executor:
@@ -254,8 +249,8 @@ class IntraProcess:
 
     # -- delivery -----------------------------------------------------------------------
 
-    def drain(self, *, budget: int | None = None) -> int:
-        """Deliver what was handed over, in order, until the FIFO is empty (or ``budget`` messages).
+    def drain(self) -> None:
+        """Deliver what was handed over, in order, until the FIFO is empty.
 
         Messages that callbacks publish meanwhile join the end of the same FIFO,
         so one call runs a whole chain of nodes. An exception from a callback
@@ -263,8 +258,7 @@ class IntraProcess:
         """
         ready = self.ready
         clock = time.perf_counter
-        delivered = 0
-        while ready and (budget is None or delivered < budget):
+        while ready:
             sub = ready.popleft()
             queue = sub.queue
             if not queue:
@@ -275,5 +269,3 @@ class IntraProcess:
             cost = sub.cost
             cost.seconds += clock() - start
             cost.calls += 1
-            delivered += 1
-        return delivered

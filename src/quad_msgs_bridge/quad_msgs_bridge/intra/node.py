@@ -55,12 +55,11 @@ class ComposableNode(Node):
         intra = IntraProcess.of(self.context)
         if intra is None:
             return super().create_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
-        if not raw and is_time_source_callback(callback):
-            return self._time_source_subscription(intra, msg_type, topic, callback, qos_profile, **kwargs)
+        resolved = self.resolve_topic_name(topic)
         local = LocalSubscription(
             intra,
             node_name=self.get_fully_qualified_name(),
-            resolved_name=self.resolve_topic_name(topic),
+            resolved_name=resolved,
             msg_type=msg_type,
             callback=callback,
             raw=raw,
@@ -70,39 +69,15 @@ class ComposableNode(Node):
         # of a local publisher is recognised before anything is deserialised.
         sub = super().create_subscription(msg_type, topic, local.on_dds, qos_profile, raw=True, **kwargs)
         local.configure(sub.qos_profile)
-        self._locals()[sub] = local
-        intra.add_subscription(local)
-        return sub
-
-    def _time_source_subscription(
-        self,
-        intra: IntraProcess,
-        msg_type: Any,
-        topic: str,
-        callback: Callable[..., None],
-        qos_profile: QoSProfile | int,
-        **kwargs: Any,
-    ) -> Subscription:
-        """rclpy's TimeSource subscribing to /clock: served by the context's one fan-out.
-
-        Its DDS twin still hears a /clock from outside the process (bag play, a
-        simulator in another process) and calls the time source as rclpy would.
-        """
-        source = callback.__self__  # type: ignore[attr-defined]
-        resolved = self.resolve_topic_name(topic)
-        twin = LocalSubscription(
-            intra,
-            node_name=self.get_fully_qualified_name(),
-            resolved_name=resolved,
-            msg_type=msg_type,
-            callback=callback,
-            raw=False,
-            with_info=False,
-        )
-        sub = super().create_subscription(msg_type, topic, twin.on_dds, qos_profile, raw=True, **kwargs)
-        twin.configure(sub.qos_profile)
-        intra.add_time_source(source, resolved_name=resolved, msg_type=msg_type, qos=sub.qos_profile)
-        self._time_sources()[sub] = (intra, source)
+        if not raw and is_time_source_callback(callback):
+            # rclpy's TimeSource subscribing to /clock: inside the process it is served by the
+            # context's one fan-out; its twin still hears a /clock from outside (bag play).
+            source = callback.__self__  # type: ignore[attr-defined]
+            intra.add_time_source(source, resolved_name=resolved, msg_type=msg_type, qos=sub.qos_profile)
+            self._time_sources()[sub] = (intra, source)
+        else:
+            self._locals()[sub] = local
+            intra.add_subscription(local)
         return sub
 
     def destroy_publisher(self, publisher: Publisher) -> bool:

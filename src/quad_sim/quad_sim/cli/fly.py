@@ -6,7 +6,6 @@ import argparse
 import json
 import math
 import os
-import re
 import resource
 import sys
 import time
@@ -47,10 +46,11 @@ from .errors import CliError
 from .graph import Graph, NodeSpec, Running
 from .interrupt import CtrlC
 from .monitor import Monitor
+from .pace import Pace, falling_behind
+from .step_split import logged_split, step_split
 from .summary import Summary, summarize
 
 SENSOR_RATE = 500.0
-BEHIND_WARNING_PERIOD = 5.0  # wall s between two "falls behind" warnings
 STARTUP = "startup_timeout"  # summary.json's status when the run could not start
 # Wall s beyond --startup-timeout before fly gives up on a simulator that never began a step.
 STARTUP_GRACE = 10.0
@@ -246,15 +246,6 @@ def _default_speed(scenario: Scenario) -> float:
 
 
 @dataclass
-class Pace:
-    """What the last check of a free-running run saw: for the warning when the graph falls behind."""
-
-    wall: float = -math.inf
-    sim: float = 0.0
-    warned: float = -math.inf  # monotonic s of the last warning
-
-
-@dataclass
 class Outcome:
     """How a run ended, for the exit code, the last lines and summary.json."""
 
@@ -276,6 +267,8 @@ class Outcome:
 
 
 def fly(args: argparse.Namespace) -> int:
+    if args.isolated and args.no_intra_process:
+        raise CliError("--no-intra-process is for the composed layout; --isolated talks over DDS anyway")
     try:
         scenario_path = resolve("scenarios", args.scenario)
         scenario = load_scenario(scenario_path)
@@ -374,7 +367,7 @@ def _fly(
         "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
-        "step_split_us": outcome.step_split if graph is None else _logged_split(graph),
+        "step_split_us": outcome.step_split if graph is None else logged_split(graph.get("sim_node").log_path),
     }
     wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
     summaries: dict[str, Summary] = {}
@@ -476,31 +469,6 @@ def _watch(
             graph.sample_memory()
             _falling_behind(monitor, args, outcome)
             _progress(monitor, duration, args)
-
-
-PER_STEP = re.compile(r"per step: physics (\d+) us, publish (\d+) us, wait (\d+) us \((\d+) steps\)")
-
-
-def step_split(sim_cost: dict[str, float], intra: IntraProcess | None) -> dict[str, object]:
-    """us per step: the simulator's physics, publishing and waiting; on the intra-process path also the
-    time spent in each node's callbacks (their decoding, work, encoding and hand-over; the other nodes
-    run inside the simulator's wait) and, within those, serialising for raw readers."""
-    steps = max(sim_cost["steps"], 1.0)
-    split: dict[str, object] = {k: sim_cost[k] / steps * 1e6 for k in ("physics", "publish", "wait")}
-    split["steps"] = int(sim_cost["steps"])
-    if intra is not None:
-        split["nodes"] = {name: cost.seconds / steps * 1e6 for name, cost in sorted(intra.costs.items())}
-        split["serialize"] = intra.serialize_seconds / steps * 1e6
-    return split
-
-
-def _logged_split(graph: Graph) -> dict[str, object] | None:
-    """The simulator's own per-step line from its log (one process per node: no node split here)."""
-    found = PER_STEP.findall(graph.get("sim_node").log_path.read_text(errors="replace"))
-    if not found:
-        return None
-    physics, publish, wait, steps = (int(v) for v in found[-1])
-    return {"physics": float(physics), "publish": float(publish), "wait": float(wait), "steps": steps}
 
 
 def _not_in_graph(graph: Graph, monitor: Monitor) -> str:
@@ -621,39 +589,10 @@ def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1
 
 
 def _falling_behind(monitor: Monitor, args: argparse.Namespace, outcome: Outcome) -> None:
-    """Free-running: say so while flying when the loop loses the wall clock or the commands come late.
-
-    Three signs, over the time since the last check: the world runs slower than the factor
-    asked for, steps pass without a new command (the vehicle flies on an older one), or the
-    commands arrive a step or more after their step.
-    """
-    recent = monitor.recent_lateness()
-    pace, now, sim = outcome.pace, time.monotonic(), monitor.sim_time
-    last_wall, last_sim = pace.wall, pace.sim
-    pace.wall, pace.sim = now, sim
-    if args.realtime is None or sim <= last_sim or last_sim == 0.0:
-        return  # lockstep, nothing new, or a window that holds the start-up wait
-    factor = (sim - last_sim) / (now - last_wall)
-    steps = (sim - last_sim) * SENSOR_RATE * len(monitor.records)
-    without = max(0.0, 1.0 - len(recent) / steps) if steps else 0.0
-    late = sorted(e[1] for e in recent)
-    worst = late[-1] if late else 0.0
-    signs = []
-    if factor < 0.9 * args.realtime:
-        signs.append(f"the world runs at {factor:.2f}x real time of the {args.realtime:g}x asked")
-    if without > 0.1:
-        signs.append(f"{without:.0%} of steps get no new command (the vehicle flies on the one before)")
-    if late and late[len(late) // 2] >= 1.0:
-        signs.append(f"commands arrive up to {worst:.0f} steps after their step")
-    if not signs or now - pace.warned < BEHIND_WARNING_PERIOD:
-        return
-    pace.warned = now
-    _say(
-        f"\nwarning at {sim:.2f} s: free-running falls behind: {'; '.join(signs)}. "
-        "Lockstep (no --realtime) or a lower factor keeps up.",
-        args,
-        force=True,
-    )
+    """Free-running: the warning when the graph falls behind (cli/pace.py), said while flying."""
+    line = falling_behind(outcome.pace, monitor, args.realtime, time.monotonic())
+    if line:
+        _say(line, args, force=True)
 
 
 def _progress(monitor: Monitor, duration: float, args: argparse.Namespace, end: str = "") -> None:

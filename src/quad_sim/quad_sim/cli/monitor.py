@@ -77,11 +77,13 @@ CLOCK_MEMORY = 5000
 
 
 class Monitor(ComposableNode):
-    """Keeps the serialized messages while the run goes and decodes them when asked.
+    """Keeps what it is shown of a run: per vehicle a Record, and each command's lateness.
 
-    Subscribing raw keeps deserialisation out of the run: the observer shares
-    two cores with the lockstep chain and should slow it as little as it can.
-    /clock, small and needed for the progress line, is decoded at once.
+    Over DDS (its own process) it keeps the serialized messages and decodes them when
+    asked: the observer shares two cores with the lockstep chain and should slow it as
+    little as it can. On the intra-process path it takes the message objects and keeps
+    their rows at once, cheaper than serialising for it. /clock, small and needed for the
+    progress line, is decoded at once either way.
     """
 
     def __init__(

@@ -1,0 +1,52 @@
+"""A free-running run that falls behind the wall clock, told while it flies (fly's warning).
+
+Three signs, over the time since the last check: the world runs slower than the
+factor asked for, steps pass without a new command (the vehicle flies on an older
+one), or the commands arrive a step or more after their step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .monitor import Monitor
+
+WARNING_PERIOD = 5.0  # wall s between two warnings
+
+
+@dataclass
+class Pace:
+    """What the last check saw."""
+
+    wall: float = -math.inf  # monotonic s
+    sim: float = 0.0  # s
+    warned: float = -math.inf  # monotonic s of the last warning
+
+
+def falling_behind(pace: Pace, monitor: Monitor, realtime: float | None, now: float) -> str | None:
+    """The warning line for the window since the last check, or None (on time, lockstep, or warned lately)."""
+    recent = monitor.recent_lateness()
+    sim = monitor.sim_time
+    last_wall, last_sim = pace.wall, pace.sim
+    pace.wall, pace.sim = now, sim
+    if realtime is None or sim <= last_sim or last_sim == 0.0:
+        return None  # lockstep, nothing new, or a window that holds the start-up wait
+    factor = (sim - last_sim) / (now - last_wall)
+    steps = (sim - last_sim) / (monitor.period_ns * 1e-9) * len(monitor.records)
+    without = max(0.0, 1.0 - len(recent) / steps) if steps else 0.0
+    late = sorted(e[1] for e in recent)
+    signs = []
+    if factor < 0.9 * realtime:
+        signs.append(f"the world runs at {factor:.2f}x real time of the {realtime:g}x asked")
+    if without > 0.1:
+        signs.append(f"{without:.0%} of steps get no new command (the vehicle flies on the one before)")
+    if late and late[len(late) // 2] >= 1.0:
+        signs.append(f"commands arrive up to {late[-1]:.0f} steps after their step")
+    if not signs or now - pace.warned < WARNING_PERIOD:
+        return None
+    pace.warned = now
+    return (
+        f"\nwarning at {sim:.2f} s: free-running falls behind: {'; '.join(signs)}. "
+        "Lockstep (no --realtime) or a lower factor keeps up."
+    )
