@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -15,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from clisim import stop
 from rclpy.context import Context
 from rclpy.node import Node
 from rosharness import RosHarness, wait_for
 
 from quad_msgs_bridge import contract, conversions
-from quad_msgs_bridge.paths import default_vehicle
+from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.vehicle import load_vehicle
 
 pytestmark = pytest.mark.integration
@@ -164,6 +166,36 @@ def test_malformed_params_file_names_the_bad_key(procs: list, sim_log: Path, tmp
     assert sim.returncode == 2
     log = sim_log.read_text()
     assert f"{bad}: unknown key 'arm_lenght'" in log
+    assert "Traceback" not in log
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("width", {"value": 0, "unit": "pixels"}, r"camera\.width = 0 pixels is out of range"),
+        ("height", {"value": -240, "unit": "pixels"}, r"camera\.height = -240 pixels is out of range"),
+        ("horizontal_fov", {"value": 180.0, "unit": "deg"}, r"camera\.horizontal_fov = 180 deg .*\(0, 180\) deg"),
+        (
+            "near",
+            {"value": 60.0, "unit": "m"},
+            r"camera\.far = 50 m is out of range .*> near = 60 m\)",
+        ),
+        ("rate", {"value": 501.0, "unit": "Hz"}, r"camera\.rate = 501 Hz .*<= the sensor rate 500 Hz"),
+    ],
+)
+def test_bad_camera_parameters_are_refused_at_start_up_naming_them(
+    procs: list, sim_log: Path, tmp_path: Path, key: str, value: object, match: str
+) -> None:
+    suite = yaml.safe_load(resolve("sensors", "camera").read_text())
+    suite["camera"][key] = value
+    bad = tmp_path / "bad_camera.yaml"
+    bad.write_text(yaml.safe_dump(suite))
+    procs.append(sim := start_sim(sim_log, f"sensors:={bad}"))
+    wait_for(lambda: sim.poll() is not None, timeout=60, what="the simulator to refuse the camera")
+    log = sim_log.read_text()
+    assert sim.returncode == 2, log
+    errors = [line for line in log.splitlines() if "bad_camera.yaml" in line]
+    assert len(errors) == 1 and re.search(match, errors[0]), log
     assert "Traceback" not in log
 
 

@@ -8,7 +8,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
 
 from quad_msgs_bridge import contract
 from quad_msgs_bridge.contract import ALL_TOPICS, Topic
@@ -25,6 +25,9 @@ EXPECTED = {
     "gps/fix": NavSatFix,
     "gps/vel": TwistStamped,
     "air_pressure": FluidPressure,
+    "camera/image_raw": Image,
+    "camera/depth/image_raw": Image,
+    "camera/camera_info": CameraInfo,
 }
 
 
@@ -71,6 +74,13 @@ def test_publishers_offer_a_reliable_backlog_that_chain_readers_still_match(topi
     # DDS request/offer: a publisher offering reliable + transient local serves a reader
     # asking for reliable (or best effort) + volatile, so the chain's readers match.
     assert topic.qos.durability == DurabilityPolicy.VOLATILE
+
+
+def test_camera_topics_keep_a_shorter_history_that_still_covers_the_lag_the_others_cover() -> None:
+    # 100 frames at 30 Hz on the 500 Hz tick span 1667 steps, more than LOCKSTEP_DEPTH.
+    for topic in (contract.CAMERA_IMAGE, contract.CAMERA_DEPTH_IMAGE, contract.CAMERA_INFO):
+        assert topic.qos.depth == topic.publisher_qos.depth == contract.CAMERA_DEPTH
+    assert contract.CAMERA_DEPTH * 500.0 / 30.0 > contract.LOCKSTEP_DEPTH
 
 
 def test_observers_ask_for_the_backlog() -> None:

@@ -236,3 +236,58 @@ def test_gps_velocity_and_air_pressure_msgs() -> None:
     assert (vel.header.frame_id, vel.twist.linear.x, vel.twist.linear.y, vel.twist.linear.z) == ("odom", 1.0, -2.0, 0.5)
     p = cv.air_pressure_msg(stamp_ns=5, pressure=95_000.5, variance=31.25)
     assert (p.header.stamp.nanosec, p.fluid_pressure, p.variance) == (5, 95_000.5, 31.25)
+
+
+def test_colour_and_depth_images_round_trip_with_rows_packed() -> None:
+    rgb = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
+    msg = cv.image_msg(stamp_ns=1_500_000_000, pixels=rgb, encoding="rgb8")
+    assert (msg.width, msg.height, msg.step, msg.is_bigendian, msg.encoding) == (3, 2, 9, 0, "rgb8")
+    assert msg.header.frame_id == "camera_optical" and cv.stamp_to_ns(msg.header.stamp) == 1_500_000_000
+    np.testing.assert_array_equal(cv.image_pixels(msg), rgb)
+    depth = np.array([[1.0, np.inf], [0.25, 3.5]], dtype=np.float32)
+    msg = cv.image_msg(stamp_ns=0, pixels=depth, encoding="32FC1")
+    assert (msg.step, len(msg.data)) == (8, 16)
+    np.testing.assert_array_equal(cv.image_pixels(msg), depth)
+
+
+@pytest.mark.parametrize(
+    ("pixels", "encoding", "match"),
+    [
+        (np.zeros((2, 3, 3), np.uint8), "bgr8", r"image encoding 'bgr8' is not one the camera writes"),
+        (np.zeros((2, 3), np.uint8), "rgb8", r"rgb8 image: got pixels of dtype uint8 and shape \(2, 3\)"),
+        (np.zeros((2, 3, 4), np.uint8), "rgb8", r"rgb8 image: got pixels of dtype uint8 and shape \(2, 3, 4\)"),
+        (np.zeros((2, 3), np.float64), "32FC1", r"32FC1 image: got pixels of dtype float64"),
+    ],
+)
+def test_image_msg_refuses_pixels_that_do_not_fit_the_encoding(pixels: np.ndarray, encoding: str, match: str) -> None:
+    with pytest.raises(MessageError, match=match):
+        cv.image_msg(stamp_ns=0, pixels=pixels, encoding=encoding)
+
+
+def test_image_pixels_refuses_what_it_cannot_read() -> None:
+    msg = cv.image_msg(stamp_ns=0, pixels=np.zeros((2, 3), np.float32), encoding="32FC1")
+    msg.step = 13
+    with pytest.raises(MessageError, match=r"32FC1 image 3x2: step 13 and 24 bytes of data, expected step 12 and 24"):
+        cv.image_pixels(msg)
+    msg.step, msg.is_bigendian = 12, 1
+    with pytest.raises(MessageError, match="32FC1 image: big-endian data is not supported"):
+        cv.image_pixels(msg)
+    msg.encoding = "mono16"
+    with pytest.raises(
+        MessageError, match=r"image encoding 'mono16' is not supported \(allowed: \['rgb8', '32FC1'\]\)"
+    ):
+        cv.image_pixels(msg)
+
+
+def test_camera_info_carries_the_pinhole_row_major() -> None:
+    k = (100.0, 0.0, 160.0, 0.0, 100.0, 119.0, 0.0, 0.0, 1.0)
+    p = (100.0, 0.0, 160.0, 0.0, 0.0, 100.0, 119.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    msg = cv.camera_info_msg(stamp_ns=7, width=320, height=240, k=k, p=p)
+    assert (msg.width, msg.height, msg.distortion_model, msg.header.frame_id) == (
+        320,
+        240,
+        "plumb_bob",
+        "camera_optical",
+    )
+    assert tuple(msg.k) == k and tuple(msg.p) == p and tuple(msg.d) == (0.0,) * 5
+    assert tuple(msg.r) == (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)

@@ -15,13 +15,14 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
 
 # Frames (REP-103/105): world ENU, body FLU; the IMU sits at the body origin.
 WORLD_FRAME = "odom"
 BODY_FRAME = "base_link"
 IMU_FRAME = "imu_link"
 GPS_FRAME = "gps_link"  # at the body origin, like imu_link
+CAMERA_FRAME = "camera_optical"  # REP-103 optical: z forward, x right, y down; mounted on base_link
 
 # A lockstep step is a handful of messages, but a recorder or monitor may lag
 # behind the chain by hundreds of steps on a loaded 2-core machine; a deep
@@ -51,6 +52,22 @@ OBSERVER = PUBLISHED
 # rclpy's own time source subscribes best effort, volatile, depth 1; a reliable
 # transient-local publisher serves it and our subscribers alike.
 CLOCK_QOS = RELIABLE
+# Camera frames are 0.2-0.3 MB each at 320x240: a history of LOCKSTEP_DEPTH of them would hold
+# 0.5 GB per vehicle. 100 frames still cover a lag of 1600 steps at 30 Hz on the 500 Hz tick,
+# more than the other topics' 1000.
+CAMERA_DEPTH = 100
+CAMERA_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=CAMERA_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+CAMERA_PUBLISHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=CAMERA_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
 @dataclass(frozen=True)
@@ -85,6 +102,27 @@ EVENTS = Topic(
 GPS_FIX = Topic("gps/fix", NavSatFix, RELIABLE, "GPS fix around the configured geodetic origin; diagonal covariance")
 GPS_VELOCITY = Topic("gps/vel", TwistStamped, RELIABLE, "GPS velocity, m/s, in odom (ENU)")
 AIR_PRESSURE = Topic("air_pressure", FluidPressure, RELIABLE, "barometer static pressure, Pa (ISA)")
+CAMERA_IMAGE = Topic(
+    "camera/image_raw",
+    Image,
+    CAMERA_QOS,
+    "colour, rgb8, in camera_optical; stamp = sim time of the state it shows",
+    CAMERA_PUBLISHED,
+)
+CAMERA_DEPTH_IMAGE = Topic(
+    "camera/depth/image_raw",
+    Image,
+    CAMERA_QOS,
+    "depth, 32FC1, m along the optical axis (REP-118), +inf: nothing within far; same stamp as the colour",
+    CAMERA_PUBLISHED,
+)
+CAMERA_INFO = Topic(
+    "camera/camera_info",
+    CameraInfo,
+    CAMERA_QOS,
+    "pinhole intrinsics of both images, plumb_bob, zero distortion",
+    CAMERA_PUBLISHED,
+)
 
 # The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).
 EVENT_CRASH = "crash"
@@ -104,4 +142,7 @@ ALL_TOPICS = (
     GPS_FIX,
     GPS_VELOCITY,
     AIR_PRESSURE,
+    CAMERA_IMAGE,
+    CAMERA_DEPTH_IMAGE,
+    CAMERA_INFO,
 )

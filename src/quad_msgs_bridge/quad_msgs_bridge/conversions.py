@@ -21,11 +21,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix
+from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
 from std_msgs.msg import Header
 
 from . import fastmsg
-from .contract import BODY_FRAME, GPS_FRAME, IMU_FRAME, WORLD_FRAME
+from .contract import BODY_FRAME, CAMERA_FRAME, GPS_FRAME, IMU_FRAME, WORLD_FRAME
 from .errors import MessageError
 
 NS = 1_000_000_000
@@ -315,4 +315,75 @@ def air_pressure_msg(*, stamp_ns: int, pressure: float, variance: float) -> Flui
     msg.header.frame_id = BODY_FRAME
     msg.fluid_pressure = float(pressure)
     msg.variance = float(variance)
+    return msg
+
+
+# -- camera -------------------------------------------------------------------
+
+# encoding -> (numpy dtype, channels): what the camera publishes (sensor_msgs/image_encodings.h names).
+IMAGE_ENCODINGS: dict[str, tuple[np.dtype, int]] = {
+    "rgb8": (np.dtype(np.uint8), 3),
+    "32FC1": (np.dtype("<f4"), 1),
+}
+
+
+def image_msg(*, stamp_ns: int, pixels: np.ndarray, encoding: str, frame_id: str = CAMERA_FRAME) -> Image:
+    """An Image of ``pixels``: (H, W, 3) uint8 for rgb8, (H, W) float32 for 32FC1; little endian, rows packed."""
+    if encoding not in IMAGE_ENCODINGS:
+        allowed = list(IMAGE_ENCODINGS)
+        raise MessageError(f"image encoding {encoding!r} is not one the camera writes (allowed: {allowed})")
+    dtype, channels = IMAGE_ENCODINGS[encoding]
+    shape = pixels.shape
+    if pixels.dtype != dtype or len(shape) != (3 if channels > 1 else 2) or (channels > 1 and shape[2] != channels):
+        raise MessageError(f"{encoding} image: got pixels of dtype {pixels.dtype} and shape {shape}")
+    msg = Image()
+    msg.header = _header(stamp_ns, frame_id)
+    msg.height, msg.width = int(shape[0]), int(shape[1])
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = int(shape[1]) * channels * dtype.itemsize
+    msg.data = np.ascontiguousarray(pixels).tobytes()  # bytes: rosidl copies them into its array at once
+    return msg
+
+
+def image_pixels(msg: Image) -> np.ndarray:
+    """An Image of an encoding the camera writes -> its pixels (a copy); MessageError for any other."""
+    encoding = msg.encoding
+    if encoding not in IMAGE_ENCODINGS:
+        raise MessageError(f"image encoding {encoding!r} is not supported (allowed: {list(IMAGE_ENCODINGS)})")
+    dtype, channels = IMAGE_ENCODINGS[encoding]
+    row = msg.width * channels * dtype.itemsize
+    if msg.is_bigendian and dtype.itemsize > 1:
+        raise MessageError(f"{encoding} image: big-endian data is not supported")
+    if msg.step != row or len(msg.data) != msg.step * msg.height:
+        raise MessageError(
+            f"{encoding} image {msg.width}x{msg.height}: step {msg.step} and {len(msg.data)} bytes of data, "
+            f"expected step {row} and {row * msg.height} bytes"
+        )
+    flat = np.frombuffer(msg.data, dtype=dtype)
+    shape = (msg.height, msg.width, channels) if channels > 1 else (msg.height, msg.width)
+    return flat.reshape(shape).copy()
+
+
+def camera_info_msg(
+    *,
+    stamp_ns: int,
+    width: int,
+    height: int,
+    k: Sequence[float],
+    p: Sequence[float],
+    d: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0),
+    r: Sequence[float] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+    distortion_model: str = "plumb_bob",
+    frame_id: str = CAMERA_FRAME,
+) -> CameraInfo:
+    """CameraInfo of a pinhole camera: k (9), r (9) and p (12) row-major, as the message orders them."""
+    msg = CameraInfo()
+    msg.header = _header(stamp_ns, frame_id)
+    msg.width, msg.height = int(width), int(height)
+    msg.distortion_model = distortion_model
+    msg.d = [float(v) for v in d]
+    msg.k = [float(v) for v in k]
+    msg.r = [float(v) for v in r]
+    msg.p = [float(v) for v in p]
     return msg

@@ -9,8 +9,9 @@ import pytest
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.vehicle import load_vehicle
-from quad_sim.errors import SimConfigError
+from quad_sim.errors import SimConfigError, SimError
 from quad_sim.node.sim_settings import PARAMETERS, LiveSettings, TimeoutPolicy, event_kinds, world_spec
+from quad_sim.sensors.camera import Renderer
 from quad_sim.world.vehicle_events import EventKind
 
 
@@ -91,3 +92,11 @@ def test_the_world_parameter_picks_a_world_file_and_defaults_to_the_bare_ground(
     assert spec.scenery.name == "checkerboard" and spec.scenery.objects
     with pytest.raises(ConfigError, match=r"no world named 'moon' \(available: checkerboard, empty\)"):
         world_spec(start_up(world="moon"), vehicle, resolve=resolve)
+
+
+def test_the_camera_renderer_parameter_defaults_to_tiny_and_names_the_choices() -> None:
+    vehicle = load_vehicle(default_vehicle())
+    assert world_spec(start_up(), vehicle, resolve=resolve).camera_renderer is Renderer.TINY
+    assert world_spec(start_up(camera_renderer="egl"), vehicle, resolve=resolve).camera_renderer is Renderer.EGL
+    with pytest.raises(SimError, match=r"camera_renderer.*'vulkan'.*tiny, egl"):
+        world_spec(start_up(camera_renderer="vulkan"), vehicle, resolve=resolve)

@@ -6,6 +6,7 @@ one step is exactly alpha * dt with alpha = I^-1 (r x F + reaction torque).
 """
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -207,3 +208,33 @@ def test_the_empty_world_adds_no_body(params: VehicleParams) -> None:
 def test_the_reference_backend_refuses_scenery(params: VehicleParams) -> None:
     with pytest.raises(SimConfigError, match=r"world: only the pybullet backend has scenery \(got 'checkerboard'"):
         make_backend(BackendKind.REFERENCE, params, dt=0.001, scenery=load_scenery("checkerboard"))
+
+
+def test_prepare_runs_on_the_client_before_any_body_but_the_ground(params: VehicleParams) -> None:
+    seen: list[int] = []
+    board = load_scenery(Path(__file__).parents[3] / "config" / "worlds" / "checkerboard.yaml")
+    backend = PyBulletBackend(
+        params, dt=0.001, scenery=board, prepare=lambda cid: seen.append(p.getNumBodies(physicsClientId=cid))
+    )
+    try:
+        assert seen == [1]  # the plane alone: what a renderer loaded there draws is everything after it
+        assert p.getNumBodies(physicsClientId=backend.client_id) == 1 + len(backend.scenery_ids) + 1
+    finally:
+        backend.close()
+
+
+def test_a_failing_prepare_closes_the_client(params: VehicleParams) -> None:
+    clients: list[int] = []
+
+    def fail(cid: int) -> None:
+        clients.append(cid)
+        raise SimConfigError("no renderer")
+
+    with pytest.raises(SimConfigError, match="no renderer"):
+        PyBulletBackend(params, dt=0.001, prepare=fail)
+    assert not p.getConnectionInfo(physicsClientId=clients[0])["isConnected"]
+
+
+def test_prepare_is_refused_on_the_reference_backend(params: VehicleParams) -> None:
+    with pytest.raises(SimConfigError, match="prepare: only the pybullet backend has a client to prepare"):
+        make_backend(BackendKind.REFERENCE, params, dt=0.001, prepare=lambda cid: None)

@@ -105,3 +105,23 @@ def test_the_world_reaches_the_simulator_and_a_bad_one_is_refused_first(tmp_path
         with pytest.raises(CliError, match=match):
             plan_from_args(args)
     assert not (tmp_path / "run").exists()
+
+
+def test_the_camera_renderer_reaches_the_simulator() -> None:
+    assert specs()[0].parameters["camera_renderer"] == "tiny"
+    assert specs("--camera-renderer", "egl")[0].parameters["camera_renderer"] == "egl"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["fly", "--camera-renderer", "vulkan"])
+
+
+def test_a_camera_faster_than_the_sensor_steps_is_refused_before_anything_starts(tmp_path: Path) -> None:
+    from quad_tools.flight.options import plan_from_args
+
+    data = yaml.safe_load(resolve("sensors", "camera").read_text())
+    data["camera"]["rate"] = {"value": 1000.0, "unit": "Hz"}
+    suite = tmp_path / "fast.yaml"
+    suite.write_text(yaml.safe_dump(data))
+    args = build_parser().parse_args(["fly", "--sensors", str(suite), "--out", str(tmp_path / "run")])
+    with pytest.raises(CliError, match=r"^\S*fast\.yaml: camera\.rate = 1000 Hz is out of range .*500 Hz\)$"):
+        plan_from_args(args)
+    assert not (tmp_path / "run").exists()

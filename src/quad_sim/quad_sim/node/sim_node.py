@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
@@ -35,6 +35,7 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 from quad_sim.errors import SimError
+from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.factory import build_world
 from quad_sim.world.vehicle_events import CollisionDetector, EventDetector, VehicleEvent
@@ -99,11 +100,13 @@ class SimNode(ComposableNode):
         self._live = list(self.links)  # whose controller still answers: lockstep waits for these
         self.clock = Channel(self, contract.CLOCK, self.published)
         self.events = Channel(self, contract.EVENTS, self.published)
-        for link, gps, baro in zip(self.links, built.gps, built.barometers, strict=True):
+        for link, gps, baro, camera in zip(self.links, built.gps, built.barometers, built.cameras, strict=True):
             if gps is not None:
                 link.add_gps(gps)
             if baro is not None:
                 link.add_barometer(baro)
+            if camera is not None:
+                link.add_camera(camera)
         # Bound once: a lone vehicle has nothing to collide with.
         self._collisions: Callable[[int, list[RigidBodyState]], None] = (
             self._collisions_of(CollisionDetector([link.label for link in self.links]))
@@ -115,7 +118,7 @@ class SimNode(ComposableNode):
         where = f"at {positions[0]} m" if len(positions) == 1 else f"x{len(positions)} at {list(positions)} m"
         self.get_logger().info(
             f"{self.vehicle.name} {where}, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}, "
-            f"on_timeout={self.settings.on_timeout.value}"
+            f"on_timeout={self.settings.on_timeout.value}{_camera_line(built.cameras)}"
         )
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
@@ -345,6 +348,17 @@ class SimNode(ComposableNode):
             executor.spin_once(timeout_sec=remaining)
         # Drain whatever arrived meanwhile, so the newest command is applied.
         executor.spin_once(timeout_sec=0.0)
+
+
+def _camera_line(cameras: Sequence[CameraSensor | None]) -> str:
+    """Which camera and renderer run: a benchmark or a user comparing images must know which one drew them."""
+    camera = next((c for c in cameras if c is not None), None)
+    if camera is None:
+        return ""
+    params = camera.source.params
+    return (
+        f", camera {params.width}x{params.height} at {params.rate:g} Hz on the {camera.source.renderer.value} renderer"
+    )
 
 
 def main(args: list[str] | None = None) -> int:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.physics.factory import BackendKind
 from quad_sim.physics.scenery import load_scenery
+from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.factory import Position, WorldSpec
 from quad_sim.world.formation import Formation, formation_positions
@@ -107,7 +108,10 @@ PARAMETERS: dict[str, Param] = {
     "seed": Param(0, "seed of the sensor noise generator"),
     "aero": Param("none", "aerodynamics and wind: a name in config/aero/ (none, outdoor) or a path"),
     "world": Param("empty", "static scenery: a name in config/worlds/ (empty, checkerboard) or a path"),
-    "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448) or a path"),
+    "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448, camera) or a path"),
+    "camera_renderer": Param(
+        "tiny", "renderer of the suite's camera: tiny (PyBullet's CPU TinyRenderer) or egl (OpenGL via libEGL)"
+    ),
     "gyro_noise_std": Param(0.0, "white gyro noise, rad/s per sample (0 = ideal)"),
     "accel_noise_std": Param(0.0, "white accelerometer noise, m/s^2 per sample (0 = ideal)"),
     "crash_speed": Param(2.0, "m/s: ground contact faster than this is a crash event", live=True),
@@ -218,4 +222,5 @@ def world_spec(values: Mapping[str, Any], vehicle: VehicleParams, *, resolve: Ca
         gyro_noise_std=non_negative("gyro_noise_std", values["gyro_noise_std"]),
         accel_noise_std=non_negative("accel_noise_std", values["accel_noise_std"]),
         gui=bool(values["gui"]),
+        camera_renderer=Renderer(choice("camera_renderer", values["camera_renderer"], [r.value for r in Renderer])),
     )

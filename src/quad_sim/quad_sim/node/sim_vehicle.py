@@ -20,6 +20,7 @@ from quad_msgs_bridge.errors import MessageError
 from quad_msgs_bridge.runtime import RateLimitedLog
 from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.sensors.barometer import Barometer
+from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.sensors.gps import Gps
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.vehicle_events import EventDetector, VehicleEvent
@@ -210,6 +211,28 @@ class VehicleLink:
                 channel.send(
                     conversions.air_pressure_msg(
                         stamp_ns=stamp_ns, pressure=reading.pressure, variance=reading.variance
+                    )
+                )
+
+        self._optional.append(sample)
+
+    def add_camera(self, camera: CameraSensor) -> None:
+        """Colour, depth and their CameraInfo on the frame's step, rendered from the state of that step."""
+        colour = Channel(self._node, contract.CAMERA_IMAGE, self._ledger, self.namespace)
+        depth = Channel(self._node, contract.CAMERA_DEPTH_IMAGE, self._ledger, self.namespace)
+        info_ch = Channel(self._node, contract.CAMERA_INFO, self._ledger, self.namespace)
+        info = camera.info
+
+        def sample(stamp_ns: int, state: RigidBodyState) -> None:
+            if camera.due(stamp_ns):
+                frame = camera.sample(stamp_ns, state.position, state.orientation)
+                # publish() returns once the middleware holds the message, so the step
+                # after this one is not made before every frame of this one is out.
+                colour.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.rgb, encoding="rgb8"))
+                depth.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.depth, encoding="32FC1"))
+                info_ch.send(
+                    conversions.camera_info_msg(
+                        stamp_ns=stamp_ns, width=info.width, height=info.height, k=info.k, p=info.p, d=info.d, r=info.r
                     )
                 )
 

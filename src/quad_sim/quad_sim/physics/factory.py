@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,10 +30,12 @@ def make_backend(
     positions: Sequence[Sequence[float]] = ((0.0, 0.0, 1.0),),
     gui: bool = False,
     scenery: Scenery = EMPTY,
+    prepare: Callable[[int], object] | None = None,
 ) -> PhysicsBackend:
     """A backend by kind with one body per position (m, world: where the bodies are loaded; the
     simulator's reset puts them where a run starts) in ``scenery``'s world; imports lazily so the
-    reference backend needs no pybullet."""
+    reference backend needs no pybullet. ``prepare`` (pybullet only) runs on the client before any
+    body but the ground is made (PyBulletBackend)."""
     try:
         kind = BackendKind(kind)
     except ValueError:
@@ -44,12 +46,14 @@ def make_backend(
     if kind is BackendKind.PYBULLET:
         from .pybullet_backend import PyBulletBackend
 
-        return PyBulletBackend(params, dt=dt, positions=positions, gui=gui, scenery=scenery)
+        return PyBulletBackend(params, dt=dt, positions=positions, gui=gui, scenery=scenery, prepare=prepare)
     if gui:
         raise SimConfigError("gui: only the pybullet backend has a GUI (got gui=True with kind 'reference')")
     if not scenery.empty:
         # Its bodies fly over a flat ground: objects it cannot collide with would be a silent lie.
         raise SimConfigError(f"world: only the pybullet backend has scenery (got {scenery.name!r} with 'reference')")
+    if prepare is not None:
+        raise SimConfigError("prepare: only the pybullet backend has a client to prepare (got kind 'reference')")
     from .reference_backend import ReferenceBackend
 
     return ReferenceBackend(params, dt=dt, n=len(positions))

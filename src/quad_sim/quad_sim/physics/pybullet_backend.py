@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -125,6 +125,8 @@ class PyBulletBackend:
     scenery: the static world (config/worlds/), added before the vehicles (a renderer loaded
     later draws only bodies made after it, sensors/pybullet_camera.py); the empty world adds
     nothing, so the default world is the one this backend always had.
+    prepare: called with the client once the ground plane exists and before any other body is
+    made: where a renderer plugin that draws only later bodies is loaded (the camera's EGL).
     """
 
     def __init__(
@@ -135,14 +137,17 @@ class PyBulletBackend:
         positions: Sequence[Sequence[float]] = ((0.0, 0.0, 1.0),),
         gui: bool = False,
         scenery: Scenery = EMPTY,
+        prepare: Callable[[int], object] | None = None,
     ) -> None:
         start = check_positions(params, positions)
         self._client, self._plane = open_world(params, dt=dt, gui=gui)
         self._dt = float(dt)
         try:
+            if prepare is not None:
+                prepare(self._client)
             self._scenery = tuple(add_scenery(self._client, scenery))
             self._bodies = tuple(load_vehicles(self._client, params, start))
-        except SimError:
+        except BaseException:
             self.close()
             raise
 

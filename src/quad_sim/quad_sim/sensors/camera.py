@@ -128,7 +128,9 @@ def mount_rotation(params: CameraParams) -> np.ndarray:
     return euler_to_matrix(roll, pitch, yaw) @ BODY_TO_OPTICAL
 
 
-def optical_pose(position: Sequence[float], orientation: Sequence[float], params: CameraParams) -> OpticalPose:
+def optical_pose(
+    position: Sequence[float] | np.ndarray, orientation: Sequence[float] | np.ndarray, params: CameraParams
+) -> OpticalPose:
     """camera_optical for a vehicle at ``position`` (m, world) with ``orientation`` (x, y, z, w, body -> world)."""
     q = np.asarray(orientation, dtype=float)
     world_r_base = rotation_matrix(q / np.linalg.norm(q))

@@ -125,7 +125,7 @@ class PyBulletCamera:
     def info(self) -> CameraInfo:
         return self._info
 
-    def render(self, position: Sequence[float], orientation: Sequence[float]) -> Frame:
+    def render(self, position: Sequence[float] | np.ndarray, orientation: Sequence[float] | np.ndarray) -> Frame:
         """The frame of a vehicle at ``position`` (m, world) with ``orientation`` (x, y, z, w)."""
         return self.render_pose(optical_pose(position, orientation, self._params))
 

@@ -6,6 +6,7 @@ world (the same noise, bit for bit) can be built in a test or a campaign without
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -17,6 +18,9 @@ from quad_sim.physics.aero_config import load_effects
 from quad_sim.physics.factory import BackendKind, make_backend
 from quad_sim.physics.scenery import EMPTY, Scenery
 from quad_sim.sensors.barometer import Barometer
+from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera_config import check_camera_rate
+from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.sensors.gps import Gps
 from quad_sim.sensors.imu import IdealNoise, NoiseModel, WhiteNoise
 from quad_sim.sensors.imu_noise import ImuNoise
@@ -51,6 +55,7 @@ class WorldSpec:
     accel_noise_std: float = 0.0  # m/s^2, likewise
     gui: bool = False
     scenery: Scenery = EMPTY  # the static world (config/worlds/); empty: the bare ground
+    camera_renderer: Renderer = Renderer.TINY  # when the sensors file has a camera
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,8 @@ class BuiltWorld:
     world: World
     gps: tuple[Gps | None, ...]  # per vehicle, None when the sensors file has none
     barometers: tuple[Barometer | None, ...]
+    # Per vehicle, None when the sensors file has no camera; one each, so each renders its own view.
+    cameras: tuple[CameraSensor | None, ...] = ()
 
 
 def build_world(spec: WorldSpec) -> BuiltWorld:
@@ -75,6 +82,7 @@ def build_world(spec: WorldSpec) -> BuiltWorld:
         positions=_load_positions(spec),
         gui=spec.gui,
         scenery=spec.scenery,
+        prepare=_check_camera(spec),
     )
     try:
         world = World(
@@ -92,10 +100,11 @@ def build_world(spec: WorldSpec) -> BuiltWorld:
         raise
     try:
         gps, baro = _optional_sensors(spec, [(g, b) for _, g, b, _ in streams])
+        cameras = _cameras(spec, backend, n)
     except BaseException:
         world.close()
         raise
-    return BuiltWorld(world, gps, baro)
+    return BuiltWorld(world, gps, baro, cameras)
 
 
 def _load_positions(spec: WorldSpec) -> list[Position]:
@@ -133,3 +142,39 @@ def _optional_sensors(
     except SimError as exc:
         raise SimConfigError(f"{sensors.source}: {exc}") from None
     return gps, baro
+
+
+def _check_camera(spec: WorldSpec) -> Callable[[int], object] | None:
+    """Refuse a camera this world cannot have, before anything is built; the backend's prepare step.
+
+    EGL draws only bodies made after its plugin is loaded, so the backend loads it (the
+    returned callable) before the scenery and the vehicles.
+    """
+    camera, source = spec.sensors.camera, spec.sensors.source
+    if not camera.enabled:
+        return None
+    if getattr(spec.backend, "value", spec.backend) != BackendKind.PYBULLET.value:
+        raise SimConfigError(f"{source}: camera: only the pybullet backend renders (got backend {spec.backend!r})")
+    try:
+        check_camera_rate(camera.rate, spec.sensor_rate)
+    except SimConfigError as exc:
+        raise SimConfigError(f"{source}: {exc}") from None
+    if spec.camera_renderer is not Renderer.EGL:
+        return None
+    from quad_sim.sensors.pybullet_camera import load_egl
+
+    return load_egl
+
+
+def _cameras(spec: WorldSpec, backend: object, n: int) -> tuple[CameraSensor | None, ...]:
+    if not spec.sensors.camera.enabled:
+        return (None,) * n
+    from quad_sim.physics.pybullet_backend import PyBulletBackend
+    from quad_sim.sensors.pybullet_camera import PyBulletCamera
+
+    assert isinstance(backend, PyBulletBackend)  # _check_camera refused every other
+    period_ns = round(1e9 / spec.sensor_rate)
+    return tuple(
+        CameraSensor(PyBulletCamera(backend.client_id, spec.sensors.camera, renderer=spec.camera_renderer), period_ns)
+        for _ in range(n)
+    )

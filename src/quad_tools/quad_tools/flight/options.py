@@ -18,9 +18,13 @@ from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import localhost_default
 from quad_msgs_bridge.vehicle import load_vehicle
+from quad_sim.errors import SimConfigError
 from quad_sim.node.sim_settings import TimeoutPolicy
 from quad_sim.node.sim_vehicle import vehicle_namespaces
 from quad_sim.physics.scenery import load_scenery
+from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera_config import check_camera_rate
+from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.formation import Formation, formation_positions
 from quad_tools.errors import CliError
 
@@ -94,7 +98,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--sensors",
         default="ideal",
         metavar="NAME|PATH",
-        help="sensor suite in config/sensors/: ideal (default) or adis16448 (IMU noise, GPS, barometer)",
+        help="sensor suite in config/sensors/: ideal (default), adis16448 (IMU noise, GPS, barometer) "
+        "or camera (ideal plus a 30 Hz colour and depth camera)",
+    )
+    parser.add_argument(
+        "--camera-renderer",
+        choices=[r.value for r in Renderer],
+        default=Renderer.TINY.value,
+        help="renderer of the suite's camera: tiny (default: CPU, everywhere, the same pixels on every machine) "
+        "or egl (OpenGL through libEGL, where it loads)",
     )
     parser.add_argument(
         "--gyro-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)"
@@ -195,6 +207,7 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "sensors": str(args.sensors),
         "aero": str(args.aero),
         "world": str(args.world),
+        "camera_renderer": str(args.camera_renderer),
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
@@ -242,6 +255,16 @@ def _default_speed(scenario: Scenario) -> float:
     return scenario.initial_rotor_speed(load_vehicle(default_vehicle()))
 
 
+def _check_sensors(name: str) -> None:
+    """The sensor suite, read once up front (the sim node reads it again) with its camera's rate."""
+    sensors = load_sensors(resolve("sensors", name))
+    if sensors.camera.enabled:
+        try:
+            check_camera_rate(sensors.camera.rate, SENSOR_RATE)
+        except SimConfigError as exc:
+            raise ConfigError(f"{sensors.source}: {exc}") from None
+
+
 def plan_from_args(args: argparse.Namespace) -> FlightPlan:
     """The flight the options describe; CliError (before any process or directory) for a bad one."""
     try:
@@ -249,6 +272,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         scenario = load_scenario(scenario_path)
         # The world file is read here once too: a typo in it is one line now, not a node that dies at start-up.
         load_scenery(resolve("worlds", args.world))
+        _check_sensors(args.sensors)
     except ConfigError as exc:
         raise CliError(str(exc)) from None
     # Both are > 0 already: --duration by its argparse type, the scenario's by its loader.

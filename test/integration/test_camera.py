@@ -1,0 +1,209 @@
+"""The onboard camera in a real flight: frames in lockstep, explained by the pose of their stamp, and in the bag.
+
+The bag is read with rosbags' own reader and deserializer (no code of ours between the file
+and the pixels), which is what any other tool would see.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.highlevel import AnyReader
+from rosharness import fresh_domain
+
+from quad_msgs_bridge.paths import resolve
+from quad_msgs_bridge.vehicle import load_vehicle
+from quad_sim.physics.pybullet_backend import PyBulletBackend
+from quad_sim.physics.scenery import load_scenery
+from quad_sim.sensors.camera import Renderer, camera_info, intrinsics, optical_pose
+from quad_sim.sensors.pybullet_camera import PyBulletCamera
+from quad_sim.sensors.sensor_config import load_sensors
+from quad_sim.state import RigidBodyState
+
+pytestmark = pytest.mark.integration
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+DURATION = 1.0  # s: the paper's climb from 1 m has begun, so the view changes from frame to frame
+TICK_NS = 2_000_000  # the 500 Hz sensor step
+
+
+@dataclass
+class Recorded:
+    """What a flight's bag holds of the camera, by stamp (ns), and the ground truth."""
+
+    rgb: dict[int, bytes]
+    depth: dict[int, bytes]
+    info: dict[int, object]
+    images: list[object]  # every colour and depth message, as deserialized
+    odom: dict[int, tuple[tuple[float, ...], tuple[float, ...]]]  # stamp -> (position, orientation)
+    bag_bytes: int
+
+
+def stamp_ns(msg: object) -> int:
+    stamp = msg.header.stamp  # type: ignore[attr-defined]
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def read(bag: Path) -> Recorded:
+    rec = Recorded({}, {}, {}, [], {}, sum(f.stat().st_size for f in bag.iterdir()))
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if not conn.topic.startswith("/camera/") and conn.topic != "/odom":
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            t = stamp_ns(msg)
+            if conn.topic == "/odom":
+                pose = msg.pose.pose
+                p, q = pose.position, pose.orientation
+                rec.odom[t] = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+                continue
+            where = {
+                "/camera/image_raw": rec.rgb,
+                "/camera/depth/image_raw": rec.depth,
+                "/camera/camera_info": rec.info,
+            }
+            got = where[conn.topic]
+            assert t not in got, f"{conn.topic}: two frames stamped {t} ns"
+            got[t] = msg if conn.topic == "/camera/camera_info" else bytes(msg.data)
+            if conn.topic != "/camera/camera_info":
+                rec.images.append(msg)
+    return rec
+
+
+def fly(out: Path, sensors: Path, seed: int) -> Recorded:
+    args = [QUADSIM, "fly", "--sensors", str(sensors), "--world", "checkerboard", "--duration", str(DURATION)]
+    args += ["--seed", str(seed), "--out", str(out), "--no-plot", "--quiet"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["clock_skipped_steps"] == 0
+    return read(out / "bag")
+
+
+@pytest.fixture(scope="module")
+def noisy_camera_suite(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The ADIS16448 IMU with the camera suite's camera: the seed changes the flight, so the images."""
+    suite = yaml.safe_load(resolve("sensors", "adis16448").read_text())
+    suite["name"] = "adis16448_camera"
+    suite["camera"] = yaml.safe_load(resolve("sensors", "camera").read_text())["camera"]
+    path = tmp_path_factory.mktemp("suite") / "adis16448_camera.yaml"
+    path.write_text(yaml.safe_dump(suite))
+    return path
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory: pytest.TempPathFactory, noisy_camera_suite: Path) -> dict[str, Recorded]:
+    root = tmp_path_factory.mktemp("camera_flights")
+    out = {}
+    for name, seed in (("first", 4), ("again", 4), ("other_seed", 5)):
+        fresh_domain()  # no run sees the previous one's endpoints while their leases last
+        out[name] = fly(root / name, noisy_camera_suite, seed)
+    return out
+
+
+def expected_stamps() -> list[int]:
+    # Frame k of 30 Hz belongs to k / 30 s and goes out on the nearest 2 ms step: step k * 50 / 3
+    # rounded (never a tie: the denominator is 3).
+    steps = round(DURATION * 500)
+    return [s * TICK_NS for s in (round(k * 50 / 3) for k in range(int(DURATION * 30) + 1)) if s <= steps]
+
+
+def test_every_frame_is_on_its_step_none_skipped_none_twice(flights: dict[str, Recorded]) -> None:
+    rec = flights["first"]
+    assert sorted(rec.rgb) == expected_stamps()  # 31 frames for [0, 1] s, at 0, 34, 66, 100 ... ms
+    assert sorted(rec.depth) == sorted(rec.info) == sorted(rec.rgb)
+    assert set(rec.rgb) <= set(rec.odom)  # each frame is of a step the simulator published
+
+
+def test_the_images_decode_to_the_stated_encoding_and_size(flights: dict[str, Recorded]) -> None:
+    rec = flights["first"]
+    params = load_sensors(resolve("sensors", "camera")).camera
+    for msg in rec.images:
+        m: Any = msg
+        assert (m.width, m.height, m.is_bigendian, m.header.frame_id) == (320, 240, 0, "camera_optical")
+        if m.encoding == "rgb8":
+            assert m.step == 3 * 320 and len(m.data) == 3 * 320 * 240
+        else:
+            assert m.encoding == "32FC1" and m.step == 4 * 320 and len(m.data) == 4 * 320 * 240
+    # The bottom row's middle pixel sees the ground: its depth is where that pixel's ray from the
+    # recorded pose meets z = 0, along the optical axis.
+    position, orientation = rec.odom[0]
+    pose = optical_pose(position, orientation, params)
+    k = intrinsics(params, Renderer.TINY)
+    ray = pose.rotation @ np.array([(160 - k.cx) / k.fx, (239 - k.cy) / k.fy, 1.0])
+    ground = -pose.position[2] / ray[2]
+    depth = np.frombuffer(rec.depth[0], dtype="<f4").reshape(240, 320)
+    assert abs(float(depth[239, 160]) - ground) < 0.01 * ground, (depth[239, 160], ground)
+    assert np.isinf(depth).any()  # the sky: +inf, REP-117's "no return"
+    info = rec.info[0]
+    want = camera_info(params, Renderer.TINY)
+    assert tuple(info.k) == want.k and tuple(info.p) == want.p  # type: ignore[attr-defined]
+    assert info.distortion_model == "plumb_bob" and tuple(info.d) == (0.0,) * 5  # type: ignore[attr-defined]
+
+
+def test_each_frame_is_the_view_from_the_pose_of_its_stamp(flights: dict[str, Recorded]) -> None:
+    """Render again, offline, from the recorded ground truth: the same bytes; from the step before: not."""
+    rec = flights["first"]
+    vehicle = load_vehicle(resolve("vehicles", "hummingbird"))
+    params = load_sensors(resolve("sensors", "camera")).camera
+    board = load_scenery(resolve("worlds", "checkerboard"))
+    backend = PyBulletBackend(vehicle, dt=0.001, scenery=board)
+    try:
+        camera = PyBulletCamera(backend.client_id, params)
+
+        def view(t: int) -> tuple[bytes, bytes]:
+            position, orientation = rec.odom[t]
+            backend.reset([RigidBodyState(np.array(position), np.array(orientation), np.zeros(3), np.zeros(3))])
+            frame = camera.render(position, orientation)
+            return frame.rgb.tobytes(), frame.depth.astype("<f4").tobytes()
+
+        stamps = sorted(rec.rgb)
+        for t in (stamps[0], stamps[len(stamps) // 2], stamps[-1]):
+            rgb, depth = view(t)
+            assert rgb == rec.rgb[t] and depth == rec.depth[t], f"frame {t} ns is not the view at {t} ns"
+        # The test can tell one step from the next: the climbing vehicle's view a step earlier differs.
+        t = stamps[-1]
+        assert view(t - TICK_NS)[0] != rec.rgb[t]
+    finally:
+        backend.close()
+
+
+def test_two_seeded_runs_give_byte_identical_images_and_another_seed_does_not(flights: dict[str, Recorded]) -> None:
+    first, again, other = flights["first"], flights["again"], flights["other_seed"]
+    assert first.rgb == again.rgb and first.depth == again.depth
+    assert sorted(other.rgb) == sorted(first.rgb)
+    assert other.rgb[sorted(other.rgb)[-1]] != first.rgb[sorted(first.rgb)[-1]]  # the noise moved the vehicle
+
+
+def test_the_bag_size_of_a_camera_flight(flights: dict[str, Recorded]) -> None:
+    """A frame pair is 0.54 MB (rgb8 230 400 B + 32FC1 307 200 B, stored uncompressed), 16.7 MB per sim
+    second at 30 Hz: a 6 s flight's bag is about 100 MB (181 frames, 97 MB), the rest ~1 MB a second."""
+    rec = flights["first"]
+    frame_pair = len(rec.rgb[0]) + len(rec.depth[0])
+    assert frame_pair == 320 * 240 * 7
+    camera = len(rec.rgb) * frame_pair
+    assert camera < rec.bag_bytes < camera + 2_000_000 * DURATION
+
+
+def test_with_two_vehicles_each_publishes_its_own_view_under_its_namespace(tmp_path: Path) -> None:
+    args = [QUADSIM, "fly", "--vehicles", "2", "--sensors", "camera", "--world", "checkerboard"]
+    args += ["--duration", "0.2", "--out", str(tmp_path), "--no-plot", "--quiet"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    views: dict[str, list[bytes]] = {"/quad0/camera/image_raw": [], "/quad1/camera/image_raw": []}
+    with AnyReader([tmp_path / "bag"]) as reader:
+        wanted = [c for c in reader.connections if c.topic in views]
+        for conn, _, raw in reader.messages(connections=wanted):
+            views[conn.topic].append(bytes(reader.deserialize(raw, conn.msgtype).data))
+    a, b = views.values()
+    assert len(a) == len(b) == 7  # 30 Hz on [0, 0.2] s
+    assert a[0] != b[0]  # a metre apart, each sees the world from where it is
