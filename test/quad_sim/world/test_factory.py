@@ -145,3 +145,31 @@ def test_an_egl_camera_draws_the_scenery_and_the_vehicles(params: VehicleParams)
     assert both.mean() > 0.8
     assert np.median(np.abs(tiny.depth[both] - egl.depth[both]) / tiny.depth[both]) < 0.01
     assert egl.rgb.std() > 30  # the checkerboard, not a blank image
+
+
+@pytest.mark.skipif(not egl_available(), reason="no EGL here")
+def test_an_egl_camera_over_the_bare_ground_sees_the_ground_and_the_flight_is_unchanged(params: VehicleParams) -> None:
+    sensors = load_sensors(resolve("sensors", "camera"))
+    ideal = load_sensors(resolve("sensors", "ideal"))
+    built = build_world(spec(params, sensors=sensors, camera_renderer=Renderer.EGL))
+    try:
+        camera, state = built.cameras[0], built.world.states[0]
+        assert camera is not None
+        depth = camera.sample(0, state.position, state.orientation).depth
+        assert np.isfinite(depth).mean() > 0.5  # the ground, not only sky
+    finally:
+        built.world.close()
+
+    # Visual only: a drop onto the ground and the rest on it are the same as without a camera, bit for bit.
+    def drop(built: BuiltWorld) -> np.ndarray:
+        try:
+            idle = [[0.0] * 4]
+            return np.array([built.world.step(idle)[0].odometry.position for _ in range(150)])
+        finally:
+            built.world.close()
+
+    low = ((0.0, 0.0, 0.2),)
+    with_camera = drop(build_world(spec(params, sensors=sensors, camera_renderer=Renderer.EGL, positions=low)))
+    without = drop(build_world(spec(params, sensors=ideal, positions=low)))
+    assert with_camera[-1, 2] < 0.1  # it landed
+    np.testing.assert_array_equal(with_camera, without)

@@ -16,7 +16,7 @@ import numpy as np
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.physics.aero_config import load_effects
 from quad_sim.physics.factory import BackendKind, make_backend
-from quad_sim.physics.scenery import EMPTY, Scenery
+from quad_sim.physics.scenery import EMPTY, CheckerboardGround, PlainGround, Scenery
 from quad_sim.sensors.barometer import Barometer
 from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
@@ -36,6 +36,13 @@ if TYPE_CHECKING:
 STREAMS_PER_VEHICLE = 4
 
 Position = tuple[float, float, float]
+
+# The bare ground as an EGL camera sees it: 1 m squares in the colours TinyRenderer gives the plane.
+EGL_GROUND = Scenery(
+    "plane for egl",
+    CheckerboardGround(size=200.0, square_size=1.0, colours=((0.95, 0.95, 0.95), (0.63, 0.72, 0.95))),
+    (),
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -161,9 +168,20 @@ def _check_camera(spec: WorldSpec) -> Callable[[int], object] | None:
         raise SimConfigError(f"{source}: {exc}") from None
     if spec.camera_renderer is not Renderer.EGL:
         return None
+    from quad_sim.physics.pybullet_scenery import add_scenery
     from quad_sim.sensors.pybullet_camera import load_egl
 
-    return load_egl
+    # EGL never draws the collision plane (made before it), where TinyRenderer draws it
+    # checkered: without a visual ground an EGL camera over the bare ground would see only sky.
+    # Visual only, so contact and every number of the flight stay the same.
+    ground = EGL_GROUND if isinstance(spec.scenery.ground, PlainGround) else None
+
+    def prepare(cid: int) -> None:
+        load_egl(cid)
+        if ground is not None:
+            add_scenery(cid, ground)
+
+    return prepare
 
 
 def _cameras(spec: WorldSpec, backend: object, n: int) -> tuple[CameraSensor | None, ...]:
