@@ -154,12 +154,13 @@ def test_the_report_leads_with_the_targets_and_shows_the_figures_behind_them() -
 def test_physics_only_run_writes_both_files(tmp_path: Path) -> None:
     args = argparse.Namespace(
         repeats=1, duration=1.0, physics_seconds=0.05, swarm_duration=1.0, out=tmp_path, skip_graph=True,
-        skip_campaign=False, campaign_workers=2,
+        skip_campaign=False, campaign_workers=2, skip_camera=True, camera_only=False, camera_frames=1,
     )  # fmt: skip
     assert bench.main(args) == 0
     text = (tmp_path / "benchmarks.md").read_text()
     assert "| bare PyBullet stepSimulation |" in text and "(not run: --skip-graph)" in text
     assert "(not run: --skip-campaign or --skip-graph)" in text
+    assert "## Camera\n\n(not run: --skip-camera)" in text
     assert "| default layout, recorder on | not measured |" in text
     assert (tmp_path / "benchmarks.json").read_text().startswith("{")
 

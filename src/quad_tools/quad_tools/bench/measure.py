@@ -218,6 +218,22 @@ class FlyRun:
     startup_time: float | None
     peak_memory_mb: float | None
     split: dict[str, Any] | None  # summary.json's step_split_us
+    recorded: dict[str, int] | None = None  # messages in the run's bag by type; None without a bag
+
+
+def recorded_by_type(bag: Path) -> dict[str, int] | None:
+    """Messages in a rosbag2 bag by message type, from its metadata.yaml; None when there is no bag."""
+    import yaml
+
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return None
+    counts: dict[str, int] = {}
+    for topic in info.get("topics_with_message_count") or []:
+        kind = str(topic["topic_metadata"]["type"])
+        counts[kind] = counts.get(kind, 0) + int(topic["message_count"])
+    return counts
 
 
 def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | None = None) -> FlyRun:
@@ -229,6 +245,7 @@ def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | Non
         if proc.returncode != 0:
             raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}:\n{proc.stderr[-2000:]}")
         summary = json.loads((out / "summary.json").read_text())
+        recorded = recorded_by_type(out / "bag")
     steps = max(int(summary["steps"]) - 1, 1)
     return FlyRun(
         us_per_step=float(summary["wall_time"]) / steps * 1e6,
@@ -236,6 +253,7 @@ def fly_once(extra: Sequence[str], *, duration: float, env: dict[str, str] | Non
         startup_time=summary.get("startup_time"),
         peak_memory_mb=(summary.get("peak_memory_mb") or {}).get("total"),
         split=summary.get("step_split_us"),
+        recorded=recorded,
     )
 
 

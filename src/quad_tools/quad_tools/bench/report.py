@@ -95,6 +95,7 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
         unit = physics.get(n)
         per = "-" if unit is None else f"{e['us_per_step']['median'] / unit['median']:.1f}x"
         lines.append(f"| {n} | {_fmt(e['us_per_step'], 0)} | {_fmt(e['real_time_factor'], 2)} | {per} |")
+    lines += camera_section(report.get("camera"), skipped="--skip-camera")
     lines += _campaign_table(report.get("campaign"))
     lines += ["", "## Physics alone (no ROS), 1 kHz physics, 500 Hz IMU", "", "| world | physics steps per second |"]
     lines.append("|---|---|")
@@ -118,6 +119,105 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
         lines += [f"- {p}" for p in peers]
     lines.append("")
     return "\n".join(lines)
+
+
+def render_camera_markdown(report: dict[str, Any]) -> str:
+    """benchmarks-camera.md, from ``quadsim bench --camera-only``: the machine and the camera section."""
+    m = report["machine"]
+    lines = [
+        "# Benchmarks: the camera",
+        "",
+        "Written by `quadsim bench --camera-only`: the camera section of `quadsim bench` alone "
+        f"(benchmarks.md has the rest). {report['repeats']} repeats, median (min - max); the flights' "
+        "comparison is within each repeat.",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores, {m['memory']}; {m['os']}; Python {m['python']}, "
+        f"pybullet {m['pybullet']}, rclpy {m['rclpy']}; {m['date']}.",
+        *camera_section(report.get("camera"), skipped="--skip-camera"),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# Said beside the flights: the camera's switch costs a camera-off flight nothing.
+CAMERA_OFF_NOTE = (
+    "The camera-off rows are the flight of the default-layout targets (composed, recorder on, camera off: "
+    "the Targets table of benchmarks.md), here in the checkerboard world: nothing is added to the camera-off "
+    "path, so a flight without the camera costs what it did before the camera existed, and those targets "
+    "show it."
+)
+
+
+def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
+    """The Camera section: ms per frame per renderer and resolution; a flight with the camera off and on."""
+    lines = ["", "## Camera", ""]
+    if not camera:
+        return [*lines, f"(not run: {skipped})"]
+    resolutions = camera["resolutions"]
+    lines += [
+        f"ms per frame (colour and depth, one `PyBulletCamera.render`), the mean of {camera['frames']} frames "
+        "after a warm-up frame, median (min - max) over the repeats: a vehicle level at 1 m over the "
+        f"{camera['world']} world, the default camera (config/sensors/camera.yaml: 60 deg across, looking "
+        "forward and 20 deg down) at each size. EGL runs in a process of its own, in a fresh client.",
+        "",
+        "| renderer | " + " | ".join(resolutions) + " | what ran |",
+        "|---|" + "---|" * (len(resolutions) + 1),
+    ]
+    for name, r in camera["renderers"].items():
+        if not r["available"] and not any(r["ms_per_frame"].values()):
+            cells = ["not available"] + ["-"] * (len(resolutions) - 1)
+            lines.append(f"| {name} | " + " | ".join(cells) + f" | not available: {r['why_not']} |")
+            continue
+        cells = [_fmt(r["ms_per_frame"].get(res), 1) for res in resolutions]
+        what = r["implementation"] or "-"
+        if not r["available"]:
+            what += f"; then failed: {r['why_not']}"
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {what} |")
+    flight = camera.get("flight")
+    if not flight:
+        return [*lines, "", "The flight with the camera on: not run (--skip-graph)."]
+    cam = flight["camera"]
+    size = f"{cam['width']}x{cam['height']}"
+    per_frame, per_step = _fmt(flight["wall_ms_per_frame"], 2), _fmt(flight["per_step_over_physics"], 2)
+    lines += [
+        "",
+        f"The paper's test in the {camera['world']} world, {flight['duration']:g} s of sim time, default layout, "
+        f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera on the flight's "
+        "default renderer), one after the other in each repeat (the order alternates), with the physics step "
+        "measured alone just before them:",
+        "",
+        "| flight | us per control step | real-time factor |",
+        "|---|---|---|",
+        f"| camera off: `--world {camera['world']}` | {_fmt(flight['camera off']['us_per_step'], 0)} | "
+        f"{_fmt(flight['camera off']['real_time_factor'], 2)} |",
+        f"| camera on: `--sensors camera --world {camera['world']}` | "
+        f"{_fmt(flight['camera on']['us_per_step'], 0)} | {_fmt(flight['camera on']['real_time_factor'], 2)} |",
+        "",
+        "| figure, within each repeat | median (min - max) |",
+        "|---|---|",
+        f"| the camera's wall cost per sim second, ms | {_fmt(flight['wall_ms_per_sim_s'], 1)} |",
+        f"| the same per frame ({cam['rate']:g} frames per sim second), ms | {per_frame} |",
+        f"| physics step alone (one control period, 1 vehicle), us | {_fmt(flight['physics_step_us'], 1)} |",
+        f"| the camera's wall cost per control step / one physics step | {per_step} |",
+        "",
+        f"A {cam['rate']:g} Hz {size} camera costs {_median(flight['wall_ms_per_sim_s'], 1)} wall ms per sim "
+        f"second, beside a physics step of {_median(flight['physics_step_us'], 1)} us (both medians of this run).",
+    ]
+    images = (flight.get("images_recorded") or {}).get("camera on") or []
+    if images and all(n == 0 for n in images):
+        lines += [
+            "",
+            "The camera-on flights recorded no image: the simulator published none (in this build the camera "
+            "is not wired into sim_node yet), so the difference above is only the noise between two flights.",
+        ]
+    elif images and all(n is not None for n in images):
+        shown = ", ".join(str(n) for n in images)
+        lines += ["", f"Images (colour and depth) in the camera-on flight's bag, per repeat: {shown}."]
+    return [*lines, "", CAMERA_OFF_NOTE]
+
+
+def _median(value: dict[str, float] | None, digits: int) -> str:
+    return "-" if value is None else f"{value['median']:.{digits}f}"
 
 
 def _campaign_table(campaign: dict[str, Any] | None) -> list[str]:

@@ -5,6 +5,11 @@ physics step measured alone just before it, a layout against the replica of its 
 pattern), so it holds on a slow day and a fast one; the report gives each ratio's median,
 min and max over the repeats with the day's absolute figures beside it. Nothing here fails
 on a slow machine: a missed target is reported.
+
+The camera section (quad_tools.bench.camera) has its own repeats: ms per frame per renderer and
+resolution, and the checkerboard flight with the camera off and on beside the physics step.
+``--camera-only`` runs it alone into benchmarks-camera.json and .md, so that a quick run never
+overwrites the full report.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from quad_tools.bench.report import render_markdown
+from quad_tools.bench.report import render_camera_markdown, render_markdown
 from quad_tools.errors import CliError
 
 # The paper's test in each layout (lockstep, ideal sensors).
@@ -67,6 +72,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--skip-campaign", action="store_true", help="no 27-flight campaign (sweep on Ray against a shell loop)"
     )
     parser.add_argument("--campaign-workers", type=int, default=2, metavar="N", help="the sweep's --workers (2)")
+    parser.add_argument(
+        "--skip-camera", action="store_true", help="no camera section (ms per frame, a flight with the camera on)"
+    )
+    parser.add_argument(
+        "--camera-only",
+        action="store_true",
+        help="the camera section alone, into benchmarks-camera.json and .md (benchmarks.* are left as they are)",
+    )
+    parser.add_argument(
+        "--camera-frames", type=int, default=20, metavar="N", help="frames timed per renderer and resolution (20)"
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -74,8 +90,14 @@ def main(args: argparse.Namespace) -> int:
         raise CliError(f"--repeats and --campaign-workers must be >= 1, got {args.repeats}, {args.campaign_workers}")
     if not args.duration > 0 or not args.physics_seconds > 0 or not args.swarm_duration > 0:
         raise CliError("--duration, --swarm-duration and --physics-seconds must be > 0")
+    if args.camera_frames < 1:
+        raise CliError(f"--camera-frames must be >= 1, got {args.camera_frames}")
+    if args.camera_only and args.skip_camera:
+        raise CliError("--camera-only and --skip-camera exclude each other")
     from quad_tools.bench import measure as core
 
+    if args.camera_only:
+        return _camera_only(args, core)
     report: dict[str, Any] = {
         "machine": core.machine(),
         "repeats": args.repeats,
@@ -95,6 +117,7 @@ def main(args: argparse.Namespace) -> int:
     report["swarm"] = _stats(runs, "swarm", core.Stat)
     report["split_us"] = _splits(runs, core.Stat)
     report["targets"] = [asdict(t) | {"met": t.met} for t in targets(runs, core)]
+    report["camera"] = None if args.skip_camera else _camera(args)
     if not (args.skip_graph or args.skip_campaign):
         report["campaign"] = _campaign(args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -102,6 +125,44 @@ def main(args: argparse.Namespace) -> int:
     (args.out / "benchmarks.md").write_text(render_markdown(report, PEERS))
     print(f"wrote {args.out / 'benchmarks.md'} and {args.out / 'benchmarks.json'}", flush=True)
     return 0
+
+
+def _camera_only(args: argparse.Namespace, core: Any) -> int:
+    """The camera section alone, into files of its own: a quick run never overwrites the full report."""
+    report: dict[str, Any] = {
+        "machine": core.machine(),
+        "repeats": args.repeats,
+        "duration": args.duration,
+        "camera": _camera(args),
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    json_path, md_path = args.out / "benchmarks-camera.json", args.out / "benchmarks-camera.md"
+    json_path.write_text(core.to_json(report) + "\n")
+    md_path.write_text(render_camera_markdown(report))
+    print(f"wrote {md_path} and {json_path}", flush=True)
+    return 0
+
+
+def _camera(args: argparse.Namespace) -> dict[str, Any]:
+    """The camera section, its own repeats: each renderer and resolution, then (unless --skip-graph) the
+    physics step alone and the checkerboard flight with the camera off and on."""
+    from quad_tools.bench import camera as cam
+
+    unavailable: dict[str, str] = {}
+    renders: list[dict[str, Any]] = []
+    flights: list[dict[str, Any]] = []
+    for i in range(args.repeats):
+        _say(f"camera repeat {i + 1}/{args.repeats}")
+        renders.append(cam.render_repeat(frames=args.camera_frames, unavailable=unavailable, say=_say))
+        if not args.skip_graph:
+            flights.append(cam.flight_repeat(duration=args.duration, camera_first=i % 2 == 1, say=_say))
+    return cam.summarise(
+        renders,
+        flights,
+        frames=args.camera_frames,
+        duration=args.duration if flights else None,
+        unavailable=unavailable,
+    )
 
 
 def _physics_rates(args: argparse.Namespace, core: Any) -> dict[str, Any]:
