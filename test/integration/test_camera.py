@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from bagsupport import read_mcap
 from rosbags.highlevel import AnyReader
 from rosharness import fresh_domain
 
@@ -46,6 +47,7 @@ class Recorded:
     images: list[object]  # every colour and depth message, as deserialized
     odom: dict[int, tuple[tuple[float, ...], tuple[float, ...]]]  # stamp -> (position, orientation)
     bag_bytes: int
+    bag: Path
 
 
 def stamp_ns(msg: object) -> int:
@@ -54,7 +56,7 @@ def stamp_ns(msg: object) -> int:
 
 
 def read(bag: Path) -> Recorded:
-    rec = Recorded({}, {}, {}, [], {}, sum(f.stat().st_size for f in bag.iterdir()))
+    rec = Recorded({}, {}, {}, [], {}, sum(f.stat().st_size for f in bag.iterdir()), bag)
     with AnyReader([bag]) as reader:
         for conn, _, raw in reader.messages():
             if not conn.topic.startswith("/camera/") and conn.topic != "/odom":
@@ -125,9 +127,16 @@ def test_every_frame_is_on_its_step_none_skipped_none_twice(flights: dict[str, R
 
 
 def test_the_images_decode_to_the_stated_encoding_and_size(flights: dict[str, Recorded]) -> None:
+    """Read with the mcap library's own ROS 2 decoder too: a second reader, written by others."""
     rec = flights["first"]
     params = load_sensors(resolve("sensors", "camera")).camera
-    for msg in rec.images:
+    topics = ("/camera/image_raw", "/camera/depth/image_raw")
+    other = read_mcap(next(rec.bag.glob("*.mcap")), decode=topics)
+    assert [other.types[t] for t in topics] == ["sensor_msgs/msg/Image"] * 2
+    decoded = [m for t in topics for m in other.decoded[t]]
+    assert len(decoded) == len(rec.images) == 2 * len(rec.rgb)
+    assert {stamp_ns(m): bytes(m.data) for m in other.decoded[topics[0]]} == rec.rgb
+    for msg in [*rec.images, *decoded]:
         m: Any = msg
         assert (m.width, m.height, m.is_bigendian, m.header.frame_id) == (320, 240, 0, "camera_optical")
         if m.encoding == "rgb8":
