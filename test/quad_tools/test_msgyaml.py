@@ -1,20 +1,24 @@
-"""msgyaml without a graph: echo text, --no-arr, --csv, --field, and every way pub values can be wrong."""
+"""msgyaml without a graph: echo text, --no-arr, --csv, --field, truncation, and every way pub values can be wrong."""
 
 from __future__ import annotations
 
+import array
 import math
+import time
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import Bool, Byte, ByteMultiArray, Float32, Int8, String, UInt64
+from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
+from std_msgs.msg import Bool, Byte, ByteMultiArray, Float32, Int8, String, UInt8MultiArray, UInt64
 
 from quad_tools import msgyaml
 from quad_tools.errors import CliError
@@ -242,6 +246,201 @@ def test_bad_values(msg_type: Any, text: str, match: str) -> None:
 
 def test_our_error_is_a_cli_error() -> None:
     assert issubclass(MessageValueError, CliError)  # main.py prints it as one line
+
+
+# --- truncation (ros2 topic echo --truncate-length / --full-length) -----------------------------
+# The expected texts are what rosidl_runtime_py's message_to_yaml / message_to_csv print with the
+# same truncate_length (checked against it once; it is not among the wheels).
+
+JOINT_STATE_CUT_2 = """\
+header:
+  stamp:
+    sec: 0
+    nanosec: 0
+  frame_id: ba...
+name:
+- ro...
+- ro...
+- '...'
+position: []
+velocity:
+- 400.0
+- 401.0
+- '...'
+effort: []
+"""
+
+
+def test_truncated_sequences_and_strings_in_yaml() -> None:
+    assert msgyaml.to_yaml(joint_state(), truncate_length=2) == JOINT_STATE_CUT_2
+    exact = yaml.safe_load(msgyaml.to_yaml(joint_state(), truncate_length=4))  # 4 items: none cut
+    assert exact["velocity"] == [400.0, 401.0, 402.0, 403.5]
+    assert (exact["name"], exact["header"]["frame_id"]) == (["roto..."] * 4, "base...")
+    zero = yaml.safe_load(msgyaml.to_yaml(joint_state(), truncate_length=0))
+    assert (zero["name"], zero["velocity"], zero["position"]) == (["..."], ["..."], [])  # an empty one stays empty
+    assert zero["header"]["frame_id"] == "..."
+    assert msgyaml.to_yaml(String(data="x" * 200), truncate_length=128) == f"data: {'x' * 128}...\n"
+
+
+def test_truncated_sequences_and_strings_in_csv() -> None:
+    assert msgyaml.to_csv(joint_state(), truncate_length=2) == "0,0,ba...,ro...,ro...,...,,400.0,401.0,...,"
+    assert msgyaml.to_csv(joint_state(), truncate_length=0) == "0,0,...,...,,...,"
+    assert msgyaml.to_csv(joint_state(), truncate_length=128) == msgyaml.to_csv(joint_state())
+    odom = msgyaml.to_csv(odometry(), truncate_length=3)
+    assert odom == (
+        "12,500000000,odo...,bas...,0.0,0.0,1.25,0.0,0.0,0.0,1.0,0.01,0.0,0.0,...,"
+        "0.0,0.0,0.0,-0.5,0.0,0.0,0.0,0.0,0.0,..."
+    )
+
+
+def test_truncated_fixed_arrays() -> None:
+    data = yaml.safe_load(msgyaml.to_yaml(odometry(), truncate_length=3))
+    assert data["pose"]["covariance"] == [0.01, 0.0, 0.0, "..."]  # a numpy float64[36]
+    assert data["header"]["frame_id"] == "odo..."
+    info = CameraInfo(distortion_model="plumb_bob", d=[0.1, 0.2, 0.3, 0.4, 0.5])
+    info.k[0] = 277.0
+    data = yaml.safe_load(msgyaml.to_yaml(info, truncate_length=2))
+    assert (data["k"], data["d"], data["distortion_model"]) == ([277.0, 0.0, "..."], [0.1, 0.2, "..."], "pl...")
+    line = msgyaml.to_csv(info, truncate_length=2)
+    assert line.split(",")[5:12] == ["pl...", "0.1", "0.2", "...", "277.0", "0.0", "..."]
+
+
+def test_no_arr_takes_precedence_over_truncation() -> None:
+    assert msgyaml.to_yaml(odometry(), no_arr=True, truncate_length=128) == ODOM_YAML
+    data = yaml.safe_load(msgyaml.to_yaml(joint_state(), no_arr=True, truncate_length=1))
+    assert (data["velocity"], data["header"]["frame_id"]) == ("<sequence type: double, length: 4>", "b...")
+    assert msgyaml.to_csv(odometry(), no_arr=True, truncate_length=1).count("<array type: double[36]>") == 2
+    value, slot = msgyaml.select_field(joint_state(), "velocity")
+    assert msgyaml.render_value(value, slot, no_arr=True, truncate_length=1) == "<sequence type: double, length: 4>"
+    assert msgyaml.render_value(value, slot, no_arr=True, csv=True, truncate_length=1) == (
+        "<sequence type: double, length: 4>"
+    )
+
+
+def test_truncated_bytes_array_array_and_numpy() -> None:
+    octets = UInt8MultiArray().SLOT_TYPES[1]  # uint8[]
+    for value in (bytes(range(10)), bytearray(range(10)), array.array("B", range(10)), np.arange(10, dtype=np.uint8)):
+        assert msgyaml.render_value(value, octets, truncate_length=3) == "- 0\n- 1\n- 2\n- '...'", type(value)
+        assert msgyaml.render_value(value, octets, csv=True, truncate_length=3) == "0,1,2,...", type(value)
+        assert msgyaml.render_value(value, octets, flow_style=True, truncate_length=3) == "[0, 1, 2, '...']"
+        assert msgyaml.render_value(value, octets, csv=True) == ",".join(str(i) for i in range(10))
+    msg = ByteMultiArray(data=[bytes([i]) for i in range(5)])  # byte[]: a list of 1-byte bytes
+    assert msgyaml.to_dict(msg, truncate_length=2)["data"] == [0, 1, "..."]
+    assert msgyaml.to_csv(msg, truncate_length=2) == ",0,0,1,..."  # layout: no dims, offset 0
+
+
+def test_truncation_inside_sequences_of_messages() -> None:
+    values = [KeyValue(key="fps", value="30"), KeyValue(key="renderer", value="tiny")]
+    status = DiagnosticStatus(name="sim_node", message="camera ok", values=values)
+    msg = DiagnosticArray(status=[status] * 3)
+    data = msgyaml.to_dict(msg, truncate_length=2)
+    assert len(data["status"]) == 3 and data["status"][2] == "..."
+    assert data["status"][0]["values"] == [{"key": "fp...", "value": "30"}, {"key": "re...", "value": "ti..."}]
+    one = "0,si...,ca...,,fp...,30,re...,ti..."  # level (a byte), name, message, hardware_id, values
+    assert msgyaml.to_csv(msg, truncate_length=2) == f"0,0,,{one},{one},..."
+
+
+def test_truncated_field_selection() -> None:
+    value, slot = msgyaml.select_field(joint_state(), "velocity")
+    assert msgyaml.render_value(value, slot, truncate_length=2) == "- 400.0\n- 401.0\n- '...'"
+    assert msgyaml.render_value(value, slot, csv=True, truncate_length=2) == "400.0,401.0,..."
+    value, slot = msgyaml.select_field(joint_state(), "header.frame_id")
+    assert msgyaml.render_value(value, slot, truncate_length=4) == "base..."
+    assert msgyaml.render_value(value, slot, csv=True, truncate_length=4) == "base..."
+
+
+def camera_image(width: int = 320, height: int = 240, encoding: str = "rgb8", channels: int = 3) -> Image:
+    msg = Image(height=height, width=width, encoding=encoding, step=width * channels)
+    msg.header.frame_id = "quad/camera_optical_frame"
+    msg.data = (np.arange(width * height * channels) % 251).astype(np.uint8).tobytes()
+    return msg
+
+
+def test_a_camera_image_renders_to_a_short_text_quickly() -> None:
+    rgb = camera_image()
+    depth = Image(height=240, width=320, encoding="32FC1", step=1280)
+    depth.header.frame_id = rgb.header.frame_id
+    depth.data = np.full(320 * 240, 2.5, dtype=np.float32).tobytes()
+    assert (len(rgb.data), len(depth.data)) == (230400, 307200)
+    start = time.perf_counter()
+    for msg in (rgb, depth):
+        text = msgyaml.render_value(msg, None, truncate_length=128)
+        line = msgyaml.render_value(msg, None, csv=True, truncate_length=128)
+        value, slot = msgyaml.select_field(msg, "data")
+        field = msgyaml.render_value(value, slot, truncate_length=128)
+        assert len(text) < 1500 and len(line) < 700 and len(field) < 800
+        data = yaml.safe_load(text)
+        assert data["data"][:128] == list(msg.data[:128]) and data["data"][128:] == ["..."]
+        assert (data["width"], data["height"], data["header"]["frame_id"]) == (320, 240, "quad/camera_optical_frame")
+        assert line.endswith(",".join(str(b) for b in msg.data[:128]) + ",...")
+        assert yaml.safe_load(field) == data["data"]
+    # a hang guard, not a benchmark: converting all 537600 elements takes seconds in YAML
+    assert time.perf_counter() - start < 2.0
+
+
+def test_truncation_cuts_before_converting() -> None:
+    """A long array is sliced first; only the kept items become Python values."""
+    converted: list[int] = []
+
+    class Watched(np.ndarray):
+        def tolist(self) -> Any:
+            converted.append(len(self))
+            return super().tolist()
+
+    value = np.zeros(230400, dtype=np.uint8).view(Watched)
+    slot = Image.SLOT_TYPES[-1]
+    msgyaml.render_value(value, slot, truncate_length=128)
+    msgyaml.render_value(value, slot, csv=True, truncate_length=128)
+    assert converted == [128, 128]
+
+
+def test_full_length_prints_everything() -> None:
+    msg = camera_image(width=40, height=30)  # 3600 bytes, well above 128
+    data = yaml.safe_load(msgyaml.render_value(msg, None, truncate_length=None))
+    assert data["data"] == list(msg.data) and "..." not in data["data"]
+    assert msgyaml.to_yaml(msg) == msgyaml.to_yaml(msg, truncate_length=None)  # None is the default
+    assert msgyaml.to_csv(msg, truncate_length=None).split(",")[-3600:] == [str(b) for b in msg.data]
+    long = String(data="y" * 1000)
+    assert msgyaml.to_yaml(long, truncate_length=None) == f"data: {'y' * 1000}\n"
+
+
+def test_a_negative_truncate_length_is_a_programming_error() -> None:
+    with pytest.raises(ValueError, match=r"truncate_length must be >= 0 or None, got -1"):
+        msgyaml.to_yaml(joint_state(), truncate_length=-1)
+    with pytest.raises(ValueError, match=r"truncate_length must be >= 0"):
+        msgyaml.to_csv(joint_state(), truncate_length=-1)
+
+
+def _ros2_cut(plain: Any, n: int) -> Any:
+    """rosidl_runtime_py's _convert_value rule, applied to our untruncated plain data."""
+    if isinstance(plain, str):
+        return plain[:n] + "..." if len(plain) > n else plain
+    if isinstance(plain, list):
+        head = [_ros2_cut(v, n) for v in plain[:n]]
+        return [*head, "..."] if len(plain) > n else head
+    if isinstance(plain, dict):
+        return {k: _ros2_cut(v, n) for k, v in plain.items()}
+    return plain
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n=st.integers(min_value=0, max_value=12),
+    names=st.lists(st.text(max_size=15), max_size=15),
+    velocity=st.lists(st.floats(allow_nan=False), max_size=15),
+    frame=st.text(max_size=15),
+    pixels=st.binary(max_size=40),
+)
+def test_truncation_is_ros2s_rule_at_every_depth(
+    n: int, names: list[str], velocity: list[float], frame: str, pixels: bytes
+) -> None:
+    js = JointState(name=names, velocity=velocity)
+    js.header.frame_id = frame
+    image = Image(data=pixels)
+    image.header.frame_id = frame
+    status = DiagnosticStatus(name=frame, values=[KeyValue(key=name, value=frame) for name in names])
+    for msg in (js, image, odometry(), DiagnosticArray(status=[status] * (n + 1))):
+        assert msgyaml.to_dict(msg, truncate_length=n) == _ros2_cut(msgyaml.to_dict(msg), n)
 
 
 # --- properties ---------------------------------------------------------------------------------

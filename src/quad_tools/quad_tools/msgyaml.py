@@ -106,30 +106,68 @@ def abbreviate(value: Any, slot: AbstractNestedType) -> str:
     return f"<sequence type: {inner}, length: {len(value)}>"
 
 
-def _scalar(value: Any) -> Any:
-    """numpy scalars and 1-byte octets -> plain Python, so YAML prints them as numbers."""
+TRUNCATED = "..."
+"""What ends a truncated sequence (as its last element) or a truncated string, as in ros2."""
+
+
+def _cut(value: Any, truncate_length: int | None) -> tuple[Any, bool]:
+    """(the first ``truncate_length`` items of ``value``, whether any were cut); a slice, not a copy of all."""
+    if truncate_length is None:
+        return value, False
+    if truncate_length < 0:
+        raise ValueError(f"truncate_length must be >= 0 or None, got {truncate_length}")
+    if len(value) > truncate_length:
+        return value[:truncate_length], True
+    return value, False
+
+
+def _string(value: str, truncate_length: int | None) -> str:
+    head, cut = _cut(value, truncate_length)
+    return head + TRUNCATED if cut else head
+
+
+def _scalar(value: Any, truncate_length: int | None = None) -> Any:
+    """numpy scalars and 1-byte octets -> plain Python, so YAML prints them as numbers; long strings cut."""
     if isinstance(value, (bytes, bytearray)):
-        return value[0] if len(value) == 1 else list(value)
+        return value[0] if len(value) == 1 else _sequence(value, None, False, truncate_length)
     if isinstance(value, np.generic):
         return value.item()
+    if isinstance(value, str):
+        return _string(value, truncate_length)
     return value
 
 
-def _plain(value: Any, slot: Any, no_arr: bool) -> Any:
+def _sequence(value: Any, inner: Any, no_arr: bool, truncate_length: int | None) -> list[Any]:
+    """A sequence or array -> a list; cut first, so a 230400-byte image costs only its first items."""
+    head, cut = _cut(value, truncate_length)
+    items: list[Any]
+    if isinstance(head, (bytes, bytearray)):
+        items = list(head)
+    elif isinstance(head, (array.array, np.ndarray)):
+        items = head.tolist()  # numbers only: Python ints/floats/bools, as _scalar makes them one by one
+    else:
+        items = [_plain(v, inner, no_arr, truncate_length) for v in head]
+    return [*items, TRUNCATED] if cut else items
+
+
+def _plain(value: Any, slot: Any, no_arr: bool, truncate_length: int | None = None) -> Any:
     if isinstance(slot, AbstractNestedType):
         if no_arr:
             return abbreviate(value, slot)
-        if isinstance(value, (bytes, bytearray)):
-            return list(value)
-        return [_plain(v, slot.value_type, no_arr) for v in value]
+        return _sequence(value, slot.value_type, no_arr, truncate_length)
     if isinstance(slot, NamespacedType):
-        return to_dict(value, no_arr=no_arr)
-    return _scalar(value)
+        return to_dict(value, no_arr=no_arr, truncate_length=truncate_length)
+    return _scalar(value, truncate_length)
 
 
-def to_dict(msg: Any, *, no_arr: bool = False) -> dict[str, Any]:
-    """A message -> a dict in field order (nested messages as dicts, arrays as lists)."""
-    return {name: _plain(getattr(msg, name), slot, no_arr) for name, slot in _fields(type(msg))}
+def to_dict(msg: Any, *, no_arr: bool = False, truncate_length: int | None = None) -> dict[str, Any]:
+    """A message -> a dict in field order (nested messages as dicts, arrays as lists).
+
+    ``truncate_length`` N (None: everything) keeps the first N items of a longer sequence,
+    array or bytes value followed by ``'...'``, and the first N characters of a longer string
+    followed by ``...``, at every depth, as ros2's message_to_ordereddict does.
+    """
+    return {name: _plain(getattr(msg, name), slot, no_arr, truncate_length) for name, slot in _fields(type(msg))}
 
 
 def dump_yaml(data: Any, *, flow_style: bool = False) -> str:
@@ -137,12 +175,16 @@ def dump_yaml(data: Any, *, flow_style: bool = False) -> str:
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=flow_style, allow_unicode=True, width=sys.maxsize)
 
 
-def to_yaml(msg: Any, *, no_arr: bool = False, flow_style: bool = False) -> str:
-    return dump_yaml(to_dict(msg, no_arr=no_arr), flow_style=flow_style)
+def to_yaml(msg: Any, *, no_arr: bool = False, flow_style: bool = False, truncate_length: int | None = None) -> str:
+    return dump_yaml(to_dict(msg, no_arr=no_arr, truncate_length=truncate_length), flow_style=flow_style)
 
 
-def to_csv(value: Any, *, no_arr: bool = False) -> str:
-    """One line of comma-separated leaf values in field order, as ``ros2 topic echo --csv``."""
+def to_csv(value: Any, *, no_arr: bool = False, truncate_length: int | None = None) -> str:
+    """One line of comma-separated leaf values in field order, as ``ros2 topic echo --csv``.
+
+    A sequence longer than ``truncate_length`` N gives its first N values and then ``...``; a
+    longer string its first N characters and ``...`` (as ros2's message_to_csv).
+    """
     if is_message(value):
         parts = []
         for name, slot in _fields(type(value)):
@@ -150,13 +192,18 @@ def to_csv(value: Any, *, no_arr: bool = False) -> str:
             if isinstance(slot, AbstractNestedType) and no_arr:
                 parts.append(abbreviate(field, slot))
             else:
-                parts.append(to_csv(field, no_arr=no_arr))
+                parts.append(to_csv(field, no_arr=no_arr, truncate_length=truncate_length))
         return ",".join(parts)
-    if isinstance(value, (list, tuple, array.array, np.ndarray)):
-        return ",".join(to_csv(v, no_arr=no_arr) for v in value)
-    if isinstance(value, (bytes, bytearray)) and len(value) != 1:
-        return ",".join(str(b) for b in value)
-    return str(_scalar(value))
+    if isinstance(value, (list, tuple, array.array, np.ndarray)) or (
+        isinstance(value, (bytes, bytearray)) and len(value) != 1
+    ):
+        head, cut = _cut(value, truncate_length)
+        if isinstance(head, (bytes, bytearray, array.array, np.ndarray)):
+            items = [str(v) for v in (head if isinstance(head, (bytes, bytearray)) else head.tolist())]
+        else:
+            items = [to_csv(v, no_arr=no_arr, truncate_length=truncate_length) for v in head]
+        return ",".join([*items, TRUNCATED] if cut else items)
+    return str(_scalar(value, truncate_length))
 
 
 def select_field(msg: Any, path: str) -> tuple[Any, Any]:
@@ -175,15 +222,27 @@ def select_field(msg: Any, path: str) -> tuple[Any, Any]:
     return value, slot
 
 
-def render_value(value: Any, slot: Any, *, no_arr: bool = False, csv: bool = False, flow_style: bool = False) -> str:
-    """The text echo prints for one (sub-)message or field, without the trailing ``---``."""
+def render_value(
+    value: Any,
+    slot: Any,
+    *,
+    no_arr: bool = False,
+    csv: bool = False,
+    flow_style: bool = False,
+    truncate_length: int | None = None,
+) -> str:
+    """The text echo prints for one (sub-)message or field, without the trailing ``---``.
+
+    ``truncate_length`` N (None: everything) cuts sequences, arrays, bytes and strings longer
+    than N to N items plus ``...``; ``no_arr`` takes precedence (an array prints as its type).
+    """
     if csv:
         if isinstance(slot, AbstractNestedType) and no_arr:
             return abbreviate(value, slot)
-        return to_csv(value, no_arr=no_arr)
+        return to_csv(value, no_arr=no_arr, truncate_length=truncate_length)
     if slot is None or isinstance(slot, NamespacedType):
-        return to_yaml(value, no_arr=no_arr, flow_style=flow_style).rstrip("\n")
-    plain = _plain(value, slot, no_arr)
+        return to_yaml(value, no_arr=no_arr, flow_style=flow_style, truncate_length=truncate_length).rstrip("\n")
+    plain = _plain(value, slot, no_arr, truncate_length)
     if isinstance(plain, list):
         return dump_yaml(plain, flow_style=flow_style).rstrip("\n")
     return str(plain)

@@ -64,6 +64,8 @@ def test_topic_echo() -> None:
         None,
     )
     assert (args.qos_reliability, args.qos_durability, args.qos_depth, args.qos_default_depth) == (None, None, None, 5)
+    assert (args.truncate_length, args.full_length) == (128, False)  # ros2 topic echo's defaults
+    assert echo.truncate_length(args) == 128
     args = parse(
         "topic",
         "echo",
@@ -98,6 +100,20 @@ def test_topic_echo() -> None:
     )
 
 
+def test_topic_echo_truncation() -> None:
+    args = parse("topic", "echo", "camera/image_raw", "-l", "16")
+    assert (args.truncate_length, args.full_length, echo.truncate_length(args)) == (16, False, 16)
+    args = parse("topic", "echo", "camera/image_raw", "--truncate-length", "0", "--full-length")
+    assert (args.truncate_length, args.full_length, echo.truncate_length(args)) == (0, True, None)
+    args = parse("topic", "echo", "camera/image_raw", "-f", "--no-arr", "--csv")
+    assert (args.full_length, args.no_arr, args.csv, echo.truncate_length(args)) == (True, True, True, None)
+    assert parse("topic", "echo", "/t", "--truncate-length=5").truncate_length == 5
+    for argv in (["-l", "-1"], ["--truncate-length=-3"], ["-f", "-l", "-2"]):
+        with pytest.raises(CliError, match=r"--truncate-length must be >= 0, got -\d") as exc:
+            echo.truncate_length(parse("topic", "echo", "/t", *argv))
+        assert exc.value.code == 2
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -105,6 +121,9 @@ def test_topic_echo() -> None:
         ["topic", "echo", "/odom", "--qos-reliability", "sometimes"],
         ["topic", "echo", "/odom", "--qos-durability", "forever"],
         ["topic", "echo", "/odom", "--qos-depth", "x"],
+        ["topic", "echo", "/odom", "--truncate-length", "x"],
+        ["topic", "echo", "/odom", "-l", "1.5"],
+        ["topic", "echo", "/odom", "-l"],
         ["topic", "hz"],
         ["topic", "hz", "/imu/data_raw", "--wall-time", "--use-sim-time"],
         ["topic", "hz", "/imu/data_raw", "--qos-durability", "volatile"],  # hz is always volatile
@@ -227,6 +246,8 @@ def test_node_and_param() -> None:
         (["topic", "echo", "/t", "std_msgs/msg/Nope"], "unknown message type std_msgs/msg/Nope"),
         (["topic", "echo", "/t", "std_msgs/msg/String", "--field", "dat"], "has no field 'dat'"),
         (["topic", "echo", "/t", "--csv", "--flow-style"], "exclude each other"),
+        (["topic", "echo", "/t", "-l", "-1"], "--truncate-length must be >= 0, got -1"),
+        (["topic", "echo", "/t", "sensor_msgs/msg/Image", "--truncate-length=-5", "-f"], "must be >= 0, got -5"),
         (["topic", "hz", "/t", "--window", "1"], "--window must be >= 2"),
         (["param", "set", "/sim_node", "x", "[1.0,"], "is not valid YAML"),
         (["param", "set", "/sim_node", "x", "{a: 1}"], "is dict"),

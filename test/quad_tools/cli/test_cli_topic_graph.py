@@ -16,7 +16,7 @@ from clisim import Result, quadsim
 from rclpy.context import Context
 from rclpy.node import Node
 from rosharness import RosHarness, wait_for
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Image, JointState
 
 from quad_msgs_bridge import contract
 
@@ -168,6 +168,42 @@ def test_pub_reaches_a_subscriber(sim_env: dict[str, str], monkeypatch: pytest.M
         assert "velocity=[400.0, 400.0, 400.0, 400.0]" in lines[2]
         wait_for(lambda: bool(got), timeout=30, what="the published command")
         assert list(got[0].velocity) == [400.0] * 4
+    finally:
+        ros.close()
+
+
+def camera_frame() -> Image:
+    """A 320x240 rgb8 frame as the simulator's camera publishes it: 230400 bytes of data."""
+    msg = Image(height=240, width=320, encoding="rgb8", step=960)
+    msg.header.frame_id = contract.CAMERA_FRAME
+    msg.data = bytes(i % 251 for i in range(240 * 960))
+    return msg
+
+
+def test_echo_truncates_a_camera_image() -> None:
+    """Echo cuts the image's data after 128 bytes by default, -l N after N, and -f prints it all."""
+    frame = camera_frame()
+
+    class Camera(Node):
+        def __init__(self, context: Context) -> None:
+            super().__init__("test_cli_camera", context=context)
+            publisher = self.create_publisher(Image, contract.CAMERA_IMAGE.name, contract.CAMERA_PUBLISHED)
+            publisher.publish(frame)  # transient local: a late echo still gets it
+
+    ros = RosHarness()
+    try:
+        ros.add(Camera)
+        result = quadsim("topic", "echo", contract.CAMERA_IMAGE.name, "--once", "--timeout", "30")
+        assert result.code == 0, result.stderr
+        text, rest = result.stdout.split("---\n")
+        assert rest == "" and len(text) < 1500
+        data = yaml.safe_load(text)
+        assert (data["encoding"], data["width"], data["height"]) == ("rgb8", 320, 240)
+        assert data["data"] == [*frame.data[:128], "..."]
+        short = quadsim("topic", "echo", "camera/image_raw", "sensor_msgs/msg/Image", "--once", "-l", "4", "--csv")
+        assert short.stdout == f"0,0,{contract.CAMERA_FRAME[:4]}...,240,320,rgb8,0,960,0,1,2,3,...\n", short.stderr
+        full = quadsim("topic", "echo", "camera/image_raw", "--once", "--field", "data", "--csv", "-f")
+        assert full.stdout.rstrip("\n").split(",") == [str(b) for b in frame.data], full.stderr
     finally:
         ros.close()
 

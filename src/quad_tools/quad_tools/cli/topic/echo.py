@@ -12,6 +12,8 @@ from quad_tools.errors import CliError
 from ..nodehelper import CliNode, cli_node, message_type, type_name
 from .qos import add_qos_arguments, reader_qos
 
+DEFAULT_TRUNCATE_LENGTH = 128  # as ros2 topic echo
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("topic_name", help="name of the ROS topic to listen to (e.g. '/chatter')")
@@ -21,6 +23,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--once", action="store_true", help="print the first message received and then exit")
     parser.add_argument("--field", metavar="F", help="echo a selected field of the message ('a.b.c')")
     parser.add_argument("--csv", action="store_true", help="output all recursive fields separated by commas")
+    parser.add_argument(
+        "--full-length",
+        "-f",
+        action="store_true",
+        help="output all elements for arrays, bytes, and string with a length > '--truncate-length'; by default "
+        "they are truncated after '--truncate-length' elements with '...'",
+    )
+    parser.add_argument(
+        "--truncate-length",
+        "-l",
+        type=int,
+        default=DEFAULT_TRUNCATE_LENGTH,
+        metavar="N",
+        help=f"the length to truncate arrays, bytes, and string to (default: {DEFAULT_TRUNCATE_LENGTH})",
+    )
     parser.add_argument("--no-arr", action="store_true", help="don't print array fields of messages")
     parser.add_argument("--flow-style", action="store_true", help="print collections in flow style (YAML only)")
     parser.add_argument(
@@ -50,9 +67,17 @@ def publishers_seen(cli: CliNode, topic: str, timeout: float) -> None:
     cli.spin_until(lambda: cli.node.count_publishers(topic) > 0, timeout=timeout)
 
 
+def truncate_length(args: argparse.Namespace) -> int | None:
+    """What msgyaml cuts to: None with --full-length; a negative --truncate-length is refused."""
+    if args.truncate_length < 0:
+        raise CliError(f"--truncate-length must be >= 0, got {args.truncate_length}")
+    return None if args.full_length else int(args.truncate_length)
+
+
 def main(args: argparse.Namespace) -> int:
     if args.csv and args.flow_style:
         raise CliError("--csv and --flow-style exclude each other")
+    cut = truncate_length(args)
     given: Any = message_type(args.message_type) if args.message_type else None
     if given is not None and args.field:
         msgyaml.select_field(given(), args.field)  # a bad --field fails before any ROS set-up
@@ -80,7 +105,9 @@ def main(args: argparse.Namespace) -> int:
                 return  # a second message can already be queued in this spin
             received += 1
             value, slot = msgyaml.select_field(msg, args.field) if args.field else (msg, None)
-            text = msgyaml.render_value(value, slot, no_arr=args.no_arr, csv=args.csv, flow_style=args.flow_style)
+            text = msgyaml.render_value(
+                value, slot, no_arr=args.no_arr, csv=args.csv, flow_style=args.flow_style, truncate_length=cut
+            )
             sys.stdout.write(text + ("\n" if args.csv else "\n---\n"))
             sys.stdout.flush()
 
