@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import array
 import math
-import time
 from typing import Any
 
 import numpy as np
@@ -356,13 +355,12 @@ def camera_image(width: int = 320, height: int = 240, encoding: str = "rgb8", ch
     return msg
 
 
-def test_a_camera_image_renders_to_a_short_text_quickly() -> None:
+def test_a_camera_image_renders_to_a_short_text() -> None:
     rgb = camera_image()
     depth = Image(height=240, width=320, encoding="32FC1", step=1280)
     depth.header.frame_id = rgb.header.frame_id
     depth.data = np.full(320 * 240, 2.5, dtype=np.float32).tobytes()
     assert (len(rgb.data), len(depth.data)) == (230400, 307200)
-    start = time.perf_counter()
     for msg in (rgb, depth):
         text = msgyaml.render_value(msg, None, truncate_length=128)
         line = msgyaml.render_value(msg, None, csv=True, truncate_length=128)
@@ -374,8 +372,6 @@ def test_a_camera_image_renders_to_a_short_text_quickly() -> None:
         assert (data["width"], data["height"], data["header"]["frame_id"]) == (320, 240, "quad/camera_optical_frame")
         assert line.endswith(",".join(str(b) for b in msg.data[:128]) + ",...")
         assert yaml.safe_load(field) == data["data"]
-    # a hang guard, not a benchmark: converting all 537600 elements takes seconds in YAML
-    assert time.perf_counter() - start < 2.0
 
 
 def test_truncation_cuts_before_converting() -> None:

@@ -8,6 +8,7 @@ first steps are re-sent (same stamp, later bag time) the way lockstep does at st
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -169,9 +170,16 @@ def _messages(step: int, t: float, resend: bool = False, zero_stamps: bool = Fal
     }
 
 
-def write_flight_bag(path: Path, spec: FlightSpec | None = None) -> FlightSpec:
-    """Write the synthetic flight to the (new) bag directory ``path``; returns the spec used."""
+def write_flight_bag(
+    path: Path, spec: FlightSpec | None = None, extra: Sequence[tuple[str, str, int, Any]] = ()
+) -> FlightSpec:
+    """Write the synthetic flight to the (new) bag directory ``path``; returns the spec used.
+
+    ``extra`` adds messages of other topics, each (full topic, type, stamp ns, message), written
+    among the flight's steps in stamp order (e.g. synthetic_camera_bag.camera_messages).
+    """
     spec = spec or FlightSpec()
+    pending = sorted(extra, key=lambda m: m[2])
     types = {rel: typ for rel, (typ, _) in _messages(0, 0.0).items()}
     # Lockstep order: step k, then its re-sends while waiting, then step k+1.
     order: list[tuple[int, bool]] = []
@@ -183,8 +191,19 @@ def write_flight_bag(path: Path, spec: FlightSpec | None = None) -> FlightSpec:
             rel: writer.add_connection(_name(spec.namespace, rel), types[rel], typestore=TYPESTORE)
             for rel in spec.topics
         }
+        extra_conns: dict[str, Any] = {}
+        for topic, typ, _, _ in pending:
+            if topic not in extra_conns:
+                extra_conns[topic] = writer.add_connection(topic, typ, typestore=TYPESTORE)
+
+        def write_extra(until_ns: float) -> None:
+            while pending and pending[0][2] <= until_ns:
+                topic, typ, stamp, msg = pending.pop(0)
+                writer.write(extra_conns[topic], WALL_OFFSET_NS + stamp, bytes(TYPESTORE.serialize_cdr(msg, typ)))
+
         last_step, seq = -1, 0
         for step, resend in order:
+            write_extra(round(step / spec.rate * 1e9))
             msgs = _messages(step, step / spec.rate, resend, spec.zero_stamps)
             seq = seq if step == last_step else 0
             last_step = step
@@ -195,4 +214,5 @@ def write_flight_bag(path: Path, spec: FlightSpec | None = None) -> FlightSpec:
                 seq += 1
                 bag_ns = WALL_OFFSET_NS + round(step / spec.rate * 1e9) + seq * 1000
                 writer.write(conn, bag_ns, bytes(TYPESTORE.serialize_cdr(msg, typ)))
+        write_extra(float("inf"))
     return spec

@@ -204,24 +204,28 @@ def valid_argv(draw: st.DrawFn, path: tuple[str, ...], leaf: argparse.ArgumentPa
             options.append(flag)
             expected[action.dest] = action.const
             continue
+        count = action.nargs if isinstance(action.nargs, int) else 1  # render --depth-range NEAR FAR: 2
         if action.choices is not None:
-            words = [draw(st.sampled_from(sorted(action.choices)))]
+            words = [draw(st.sampled_from(sorted(action.choices))) for _ in range(count)]
         elif action.type is int:
-            words = [str(draw(st.integers(0, 10**6)))]
+            words = [str(draw(st.integers(0, 10**6))) for _ in range(count)]
         elif action.type is float or action.type not in (None, Path):  # float or a number check
-            word = repr(draw(st.floats(1e-3, 1e6)))
-            try:
-                action.type(word)
-            except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles)
-                word = str(draw(st.integers(1, 10**6)))
-            words = [word]
+            words = []
+            for _ in range(count):
+                word = repr(draw(st.floats(1e-3, 1e6)))
+                try:
+                    action.type(word)
+                except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles)
+                    word = str(draw(st.integers(1, 10**6)))
+                words.append(word)
         else:
             words = draw(st.lists(WORD, min_size=1, max_size=3)) if action.nargs in ("+", "*") else [draw(WORD)]
         converted = [action.type(w) if action.type else w for w in words]
         if isinstance(action, argparse._AppendAction):  # a repeatable option: a list of its values
             expected[action.dest] = converted
         else:
-            expected[action.dest] = converted if action.nargs in ("+", "*") else converted[0]
+            many = action.nargs in ("+", "*") or isinstance(action.nargs, int)
+            expected[action.dest] = converted if many else converted[0]
         options += [flag, *words] if draw(st.booleans()) or len(words) > 1 else [f"{flag}={words[0]}"]
     if remainder is not None:  # options first: everything after the positionals is the node's
         return [*path, *options, *positionals, *remainder], expected

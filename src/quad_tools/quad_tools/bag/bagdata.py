@@ -17,10 +17,11 @@ from typing import Any
 
 import numpy as np
 from rosbags.rosbag2 import Reader
-from rosbags.typesys import Stores, get_typestore
 
 from quad_msgs_bridge.rotations import quaternions_to_euler as euler_zyx
 from quad_tools.errors import CliError
+
+from .typed_reader import checked_connections, decode, missing_topic, open_bag, stamp_ns
 
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 
@@ -141,10 +142,6 @@ class FlightData:
 # --- reading ----------------------------------------------------------------------------------
 
 
-def _stamp_ns(stamp: Any) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def _vec(v: Any) -> tuple[float, float, float]:
     return (float(v.x), float(v.y), float(v.z))
 
@@ -213,43 +210,20 @@ def _dedup(col: _Collected, width: int, bag_start: int) -> tuple[np.ndarray, np.
 
 def _collect(reader: Reader, wanted: dict[str, str]) -> dict[str, _Collected]:
     """Deserialize only the wanted topics (full name -> relative key) from an open reader."""
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    connections = [c for c in reader.connections if c.topic in wanted]
-    for conn in connections:
-        expected = TYPES[wanted[conn.topic]]
-        if conn.msgtype != expected:
-            raise CliError(f"{conn.topic} in {reader.path} has type {conn.msgtype}, expected {expected}")
+    connections = checked_connections(reader, {topic: TYPES[key] for topic, key in wanted.items()})
     out = {topic: _Collected() for topic in {c.topic for c in connections}}
     for conn, bag_time, raw in reader.messages(connections=connections):
         key = wanted[conn.topic]
-        try:
-            msg: Any = typestore.deserialize_cdr(raw, conn.msgtype)
-        except Exception as exc:  # any decoding failure means a corrupt message
-            raise CliError(f"cannot decode a {conn.msgtype} message on {conn.topic}: {exc}") from exc
+        msg = decode(raw, conn)
         col = out[conn.topic]
         row = ROWS[key](msg)
         if row is None:
             col.malformed += 1
             continue
-        col.stamps.append(_stamp_ns(msg.clock if key == CLOCK else msg.header.stamp))
+        col.stamps.append(stamp_ns(msg.clock if key == CLOCK else msg.header.stamp))
         col.bag_times.append(bag_time)
         col.rows.append(row)
     return out
-
-
-def _open_checked(path: Path) -> Reader:
-    if not path.exists():
-        raise CliError(f"no bag at {path}: the directory does not exist")
-    if not path.is_dir():
-        raise CliError(f"{path} is not a bag directory (expected a rosbag2 directory with metadata.yaml)")
-    if not (path / "metadata.yaml").is_file():
-        raise CliError(f"{path} is not a rosbag2 bag: it has no metadata.yaml")
-    try:
-        reader = Reader(path)
-        reader.open()
-    except Exception as exc:  # rosbags raises several kinds for a broken bag
-        raise CliError(f"cannot open the bag {path}: {exc}") from exc
-    return reader
 
 
 def read_flight(path: str | Path, namespace: str = "") -> FlightData:
@@ -260,14 +234,12 @@ def read_flight(path: str | Path, namespace: str = "") -> FlightData:
     """
     path = Path(path)
     wanted = {topic_name(namespace, rel): rel for rel in TYPES}
-    reader = _open_checked(path)
+    reader = open_bag(path)
     try:
         odom_topic = topic_name(namespace, ODOM)
         present = {c.topic for c in reader.connections}
         if odom_topic not in present:
-            others = sorted(c.topic for c in reader.connections if c.msgtype == TYPES[ODOM])
-            hint = f"; odometry topics in it: {', '.join(others)} (see --namespace)" if others else ""
-            raise CliError(f"the bag {path} has no {odom_topic} topic{hint}")
+            raise missing_topic(reader, odom_topic, TYPES[ODOM], "odometry")
         collected = _collect(reader, wanted)
         bag_start = reader.start_time
     finally:

@@ -1,5 +1,6 @@
-"""``quadsim plot DIR``: from a bag, the paper's Fig. 7 and Fig. 8 and the filter against ground truth;
-from a sweep or tune directory, the campaign's figures (quad_tools/figures/campaign.py)."""
+"""``quadsim plot DIR``: from a bag, the paper's Fig. 7 and Fig. 8 and the filter against ground truth
+(and a contact sheet of the camera, if it has one); from a sweep or tune directory, the campaign's
+figures (quad_tools/figures/campaign.py)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ from pathlib import Path
 from quad_tools.bag.bagdata import output_dir, read_flight
 from quad_tools.errors import CliError
 from quad_tools.figures.campaign import campaign_kind, write_campaign_figures
+from quad_tools.figures.contact_sheet import write_contact_sheet
 from quad_tools.figures.paper import write_figures
 
 HELP = (
-    "plot a bag (the paper's Fig. 7 and Fig. 8, the filter against ground truth), "
+    "plot a bag (the paper's Fig. 7 and Fig. 8, the filter against ground truth, the camera's contact sheet), "
     "or a sweep or tune directory (figures against the gains, heat maps, the tuning history)"
 )
 
@@ -44,6 +46,9 @@ def main(args: argparse.Namespace) -> int:
         out = output_dir(directory, args.out)
         print(f"read {directory}: {len(data.odom.t)} odometry steps, {data.duration:.3f} s of sim time")
         written = write_figures(data, out)
+        sheet = write_contact_sheet(directory, args.namespace, out)
+        if sheet is not None:
+            written.append(sheet)
     for path in written:
         print(path)
     return 0 if written else 1

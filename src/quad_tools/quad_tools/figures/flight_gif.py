@@ -21,7 +21,8 @@ from mpl_toolkits.mplot3d.art3d import Line3D, Poly3DCollection
 from PIL import Image
 
 from quad_tools.bag.bagdata import FlightData
-from quad_tools.errors import CliError
+
+from .gif import frame_ms, frame_times, palette_frame, save_gif
 
 GIF = "flight.gif"
 ARM = 0.17  # m, centre to rotor axis (Hummingbird, docs/design.md sec. 2)
@@ -44,17 +45,6 @@ def rotation_matrix(q: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def frame_times(t0: float, t1: float, fps: float, speed: float) -> np.ndarray:
-    """Sim times of the frames: one every speed/fps sim seconds, from t0 through t1 inclusive."""
-    if fps <= 0:
-        raise CliError(f"--fps must be positive, got {fps:g}")
-    if speed <= 0:
-        raise CliError(f"--speed must be positive, got {speed:g}")
-    step = speed / fps
-    count = int(np.floor((t1 - t0) / step + 1e-9)) + 1
-    return t0 + step * np.arange(count)
 
 
 def body_geometry(position: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,8 +92,7 @@ class Scene:
     def image(self) -> Image.Image:
         self.canvas.draw()
         rgba = np.asarray(self.canvas.buffer_rgba())
-        # An adaptive palette per frame keeps the colours right; GIF holds 256 at most.
-        return Image.fromarray(rgba[..., :3]).quantize(colors=128, method=Image.Quantize.FASTOCTREE)
+        return palette_frame(rgba[..., :3], colours=128)  # flat plot colours: 128 are plenty
 
 
 def _limits(position: np.ndarray) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
@@ -177,9 +166,5 @@ def render_gif(
         frames.append(scene.image())
         if i % every == 0 or i == len(indices):
             progress(f"frame {i}/{len(indices)}  (t = {odom.t[idx]:.2f} s)")
-    duration_ms = max(20, round(1000.0 / fps))  # GIF delays are in 10 ms units; browsers clamp below 20
-    try:
-        frames[0].save(path, save_all=True, append_images=frames[1:], duration=duration_ms, loop=0, optimize=False)
-    except OSError as exc:
-        raise CliError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    save_gif(frames, path, frame_ms(fps))
     return len(frames)

@@ -232,15 +232,18 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
 
 
 def _plot(out: Path, plan: FlightPlan) -> None:
-    """The paper's Fig. 7 and 8 (and filter vs truth), from the bag alone, like `quadsim plot`;
-    with several vehicles, each vehicle's in DIR/<namespace>/."""
+    """The paper's Fig. 7 and 8 (and filter vs truth, and the camera's contact sheet if it has one),
+    from the bag alone, like `quadsim plot`; with several vehicles, each vehicle's in DIR/<namespace>/."""
     from quad_tools.bag.bagdata import read_flight
+    from quad_tools.figures.contact_sheet import write_contact_sheet
     from quad_tools.figures.paper import write_figures
 
     for ns in vehicle_namespaces(plan.vehicles):
         data = read_flight(out / "bag", ns)
         (out / ns).mkdir(exist_ok=True)
-        for path in write_figures(data, out / ns, progress=lambda line: _say(line, plan)):
+        paths = write_figures(data, out / ns, progress=lambda line: _say(line, plan))
+        sheet = write_contact_sheet(out / "bag", ns, out / ns, progress=lambda line: _say(line, plan))
+        for path in [*paths, *([sheet] if sheet is not None else [])]:
             print(f"figure: {path}", flush=True)
 
 
