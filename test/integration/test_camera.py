@@ -205,7 +205,7 @@ def test_the_bag_size_of_a_camera_flight(flights: dict[str, Recorded]) -> None:
 
 def test_with_two_vehicles_each_publishes_its_own_view_under_its_namespace(tmp_path: Path) -> None:
     args = [QUADSIM, "fly", "--vehicles", "2", "--sensors", "camera", "--world", "checkerboard"]
-    args += ["--duration", "0.2", "--out", str(tmp_path), "--no-plot", "--quiet"]
+    args += ["--duration", "0.2", "--out", str(tmp_path), "--quiet"]
     done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
     assert done.returncode == 0, done.stderr
     views: dict[str, list[bytes]] = {"/quad0/camera/image_raw": [], "/quad1/camera/image_raw": []}
@@ -216,3 +216,5 @@ def test_with_two_vehicles_each_publishes_its_own_view_under_its_namespace(tmp_p
     a, b = views.values()
     assert len(a) == len(b) == 7  # 30 Hz on [0, 0.2] s
     assert a[0] != b[0]  # a metre apart, each sees the world from where it is
+    for ns in ("quad0", "quad1"):  # and fly draws each vehicle's contact sheet with its figures
+        assert (tmp_path / ns / "camera_contact_sheet.png").stat().st_size > 0
