@@ -29,45 +29,32 @@ CAMERA_FRAME = "camera_optical"  # REP-103 optical: z forward, x right, y down; 
 # reliable history keeps it from losing any while the simulator runs ahead.
 LOCKSTEP_DEPTH = 1000
 
+
+def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=durability
+    )
+
+
 # What the nodes of the chain subscribe with: reliable, and no backlog, since a
 # controller that joins late must answer the current step, not old ones.
-RELIABLE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=LOCKSTEP_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+RELIABLE = _reliable(LOCKSTEP_DEPTH, DurabilityPolicy.VOLATILE)
 # What every publisher offers: the same, plus the last LOCKSTEP_DEPTH messages
 # for a reader that asks for them. Discovery is not symmetric: the simulator
 # can see a new reader before that reader accepts its data, so without this an
 # observer could miss the first step of a run. Volatile readers still match.
-PUBLISHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=LOCKSTEP_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+PUBLISHED = _reliable(LOCKSTEP_DEPTH, DurabilityPolicy.TRANSIENT_LOCAL)
 # What observers (a monitor, a recorder, the tests) subscribe with: the backlog too.
 OBSERVER = PUBLISHED
 # rclpy's own time source subscribes best effort, volatile, depth 1; a reliable
 # transient-local publisher serves it and our subscribers alike.
 CLOCK_QOS = RELIABLE
 # Camera frames are 0.2-0.3 MB each at 320x240: a history of LOCKSTEP_DEPTH of them would hold
-# 0.5 GB per vehicle. 100 frames still cover a lag of 1600 steps at 30 Hz on the 500 Hz tick,
+# 0.5 GB per vehicle. 100 frames still cover a lag of 1667 steps at 30 Hz on the 500 Hz tick,
 # more than the other topics' 1000.
 CAMERA_DEPTH = 100
-CAMERA_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=CAMERA_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-CAMERA_PUBLISHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=CAMERA_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+CAMERA_QOS = _reliable(CAMERA_DEPTH, DurabilityPolicy.VOLATILE)
+CAMERA_PUBLISHED = _reliable(CAMERA_DEPTH, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True)
