@@ -230,3 +230,23 @@ def test_not_a_bag(tmp_path: Path) -> None:
         read_images(tmp_path / "nowhere", TOPIC)
     with pytest.raises(CliError, match=r"no bag at .*nowhere"):
         image_topics(tmp_path / "nowhere")
+
+
+def test_the_reader_names_the_topics_of_the_contract() -> None:
+    # images.py keeps its own copies so that it needs no rclpy; they must not drift from the contract.
+    from quad_msgs_bridge import contract
+    from quad_tools.bag import bagdata, images
+
+    assert (images.COLOUR, images.DEPTH, images.CAMERA_INFO) == (
+        contract.CAMERA_IMAGE.name,
+        contract.CAMERA_DEPTH_IMAGE.name,
+        contract.CAMERA_INFO.name,
+    )
+    assert (bagdata.ODOM, bagdata.ESTIMATE, bagdata.MOTOR_SPEEDS, bagdata.COMMAND, bagdata.SETPOINT, bagdata.CLOCK) == (
+        contract.ODOM.name,
+        contract.IMU.name,
+        contract.MOTOR_SPEEDS.name,
+        contract.MOTOR_COMMAND.name,
+        contract.SETPOINT.name,
+        contract.CLOCK.name,
+    )
