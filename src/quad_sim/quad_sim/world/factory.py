@@ -71,7 +71,7 @@ class BuiltWorld:
     gps: tuple[Gps | None, ...]  # per vehicle, None when the sensors file has none
     barometers: tuple[Barometer | None, ...]
     # Per vehicle, None when the sensors file has no camera; one each, so each renders its own view.
-    cameras: tuple[CameraSensor | None, ...] = ()
+    cameras: tuple[CameraSensor | None, ...]
 
 
 def build_world(spec: WorldSpec) -> BuiltWorld:
@@ -160,8 +160,9 @@ def _check_camera(spec: WorldSpec) -> Callable[[int], object] | None:
     camera, source = spec.sensors.camera, spec.sensors.source
     if not camera.enabled:
         return None
-    if getattr(spec.backend, "value", spec.backend) != BackendKind.PYBULLET.value:
-        raise SimConfigError(f"{source}: camera: only the pybullet backend renders (got backend {spec.backend!r})")
+    kind = getattr(spec.backend, "value", spec.backend)
+    if kind != BackendKind.PYBULLET.value:
+        raise SimConfigError(f"{source}: camera: only the pybullet backend renders (got backend {kind!r})")
     try:
         check_camera_rate(camera.rate, spec.sensor_rate)
     except SimConfigError as exc:
