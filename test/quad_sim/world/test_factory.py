@@ -111,7 +111,9 @@ def test_without_a_camera_section_there_is_no_camera(params: VehicleParams) -> N
 
 def test_a_camera_on_the_reference_backend_is_refused(params: VehicleParams) -> None:
     sensors = load_sensors(resolve("sensors", "camera"))
-    with pytest.raises(SimConfigError, match=r"camera.yaml: camera: only the pybullet backend renders \(got backend 'reference'\)"):
+    with pytest.raises(
+        SimConfigError, match=r"camera.yaml: camera: only the pybullet backend renders \(got backend 'reference'\)"
+    ):
         build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE))
 
 
