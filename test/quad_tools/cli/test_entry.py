@@ -33,25 +33,9 @@ def test_a_loop_of_causes_ends() -> None:
     assert not entry.interrupted(a)
 
 
-@pytest.mark.parametrize(("raised", "code"), [(KeyboardInterrupt(), 130), ("wrapped", 130)])
-def test_main_exits_130_when_the_imports_are_interrupted(
-    monkeypatch: pytest.MonkeyPatch, raised: object, code: int
-) -> None:
+def _failing_import(monkeypatch: pytest.MonkeyPatch, error: BaseException) -> None:
+    """``from .main import main`` in entry.main raises ``error``; every other import is real."""
     real_import = builtins.__import__
-    error = _import_error_from(KeyboardInterrupt()) if raised == "wrapped" else raised
-
-    def fake_import(name: str, *args: Any, **kwargs: Any) -> Any:
-        if name == "main" and args and args[2] == ("main",):  # from .main import main
-            raise error  # type: ignore[misc]
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", fake_import)
-    assert entry.main() == code
-
-
-def test_main_lets_a_real_import_error_through(monkeypatch: pytest.MonkeyPatch) -> None:
-    real_import = builtins.__import__
-    error = _import_error_from(OSError("no such library"))
 
     def fake_import(name: str, *args: Any, **kwargs: Any) -> Any:
         if name == "main" and args and args[2] == ("main",):
@@ -59,5 +43,17 @@ def test_main_lets_a_real_import_error_through(monkeypatch: pytest.MonkeyPatch) 
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", fake_import)
+
+
+@pytest.mark.parametrize(
+    "error", [KeyboardInterrupt(), _import_error_from(KeyboardInterrupt())], ids=["plain", "wrapped"]
+)
+def test_main_exits_130_when_the_imports_are_interrupted(monkeypatch: pytest.MonkeyPatch, error: BaseException) -> None:
+    _failing_import(monkeypatch, error)
+    assert entry.main() == 130
+
+
+def test_main_lets_a_real_import_error_through(monkeypatch: pytest.MonkeyPatch) -> None:
+    _failing_import(monkeypatch, _import_error_from(OSError("no such library")))
     with pytest.raises(ImportError, match="initialization failed"):
         entry.main()
