@@ -3,7 +3,7 @@
 <package format="3">
   <name>quad_controller</name>
   <version>0.1.0</version>
-  <description>Complementary filter, PID altitude/attitude controller, mixer and scenario setpoints as ROS 2 nodes</description>
+  <description>Complementary filter, PID altitude/attitude controller, position loop, mixer, scenario setpoints and references as ROS 2 nodes</description>
   <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>quad_msgs_bridge</exec_depend>
@@ -11,6 +11,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

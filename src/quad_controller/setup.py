@@ -14,13 +14,18 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
-    description="Complementary filter, PID altitude/attitude controller, mixer and scenario setpoints as ROS 2 nodes",
+    description=(
+        "Complementary filter, PID altitude/attitude controller, position loop, mixer, "
+        "scenario setpoints and references as ROS 2 nodes"
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "filter_node = quad_controller.filter_node:main",
             "pid_node = quad_controller.pid_node:main",
             "setpoint_node = quad_controller.setpoint_node:main",
+            "position_node = quad_controller.position_node:main",
+            "trajectory_node = quad_controller.trajectory_node:main",
         ]
     },
 )

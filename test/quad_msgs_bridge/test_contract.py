@@ -9,6 +9,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from quad_msgs_bridge import contract
 from quad_msgs_bridge.contract import ALL_TOPICS, Topic
@@ -21,6 +22,7 @@ EXPECTED = {
     "motor_speeds": JointState,
     "command/motor_speed": JointState,
     "setpoint": PoseStamped,
+    "command/trajectory": MultiDOFJointTrajectory,
     "sim/events": DiagnosticArray,
     "gps/fix": NavSatFix,
     "gps/vel": TwistStamped,
@@ -44,6 +46,7 @@ def test_named_constants() -> None:
     assert contract.MOTOR_SPEEDS.name == "motor_speeds"
     assert contract.MOTOR_COMMAND.name == "command/motor_speed"
     assert contract.SETPOINT.name == "setpoint"
+    assert contract.TRAJECTORY.name == "command/trajectory"  # RotorS's name
 
 
 @pytest.mark.parametrize("topic", ALL_TOPICS, ids=lambda t: t.name)

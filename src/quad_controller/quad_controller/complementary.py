@@ -13,6 +13,13 @@ with any gyro bias.
 In flight the accelerometer reads about (0, 0, T/m) at any attitude: it says roll ~ 0, so a
 short tau pulls the estimate towards zero during a manoeuvre. See config/controller/pid.yaml
 for the chosen value and the closed-loop measurements behind it.
+
+With ``world_acceleration`` (the vehicle's acceleration in the world, e.g. from the position
+source's velocity; PX4's attitude_estimator_q does this with GPS velocity, ATT_ACC_COMP) the
+accelerometer reading minus that acceleration, rotated into the body by the current estimate,
+is gravity alone: the blend then pulls towards the true attitude even in a sustained turn.
+The paper's filter has no such input; the position loop's missions use it
+(docs/position-control.md).
 """
 
 from __future__ import annotations
@@ -105,12 +112,25 @@ class ComplementaryFilter:
     def reset(self) -> None:
         self._attitude = None
 
-    def update(self, gyro: Sequence[float] | np.ndarray, accel: Sequence[float] | np.ndarray, dt: float) -> Attitude:
-        """One sample: gyro (p, q, r) rad/s and specific force m/s^2 in the body frame, dt s."""
+    def update(
+        self,
+        gyro: Sequence[float] | np.ndarray,
+        accel: Sequence[float] | np.ndarray,
+        dt: float,
+        *,
+        world_acceleration: Sequence[float] | None = None,
+    ) -> Attitude:
+        """One sample: gyro (p, q, r) rad/s and specific force m/s^2 in the body frame, dt s.
+
+        ``world_acceleration`` (m/s^2, ENU): the vehicle's own acceleration, taken out of the
+        specific force before it is read as gravity (see the module docstring).
+        """
         g = _vector3("gyro", gyro)
         fx, fy, fz = f = _vector3("accel", accel)
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt >= 0.0):
             raise ControllerError(f"dt must be a finite number >= 0 s, got {dt!r}")
+        if world_acceleration is not None and self._attitude is not None:
+            fx, fy, fz = f = _gravity_part(f, _vector3("world_acceleration", world_acceleration), self._attitude)
         usable = math.sqrt(fx * fx + fy * fy + fz * fz) > _MIN_SPECIFIC_FORCE
 
         if self._attitude is None:
@@ -133,3 +153,18 @@ class ComplementaryFilter:
             pitch = pitch + k * (acc_pitch - pitch)
         self._attitude = Attitude(wrap_angle(roll), pitch, yaw)
         return self._attitude
+
+
+def _gravity_part(
+    f: tuple[float, float, float], a: tuple[float, float, float], att: Attitude
+) -> tuple[float, float, float]:
+    """f - R^T a: the specific force without the vehicle's own acceleration, R from the estimate ``att``."""
+    cr, sr = math.cos(att.roll), math.sin(att.roll)
+    cp, sp = math.cos(att.pitch), math.sin(att.pitch)
+    cy, sy = math.cos(att.yaw), math.sin(att.yaw)
+    ax, ay, az = a
+    # The columns of R = Rz(yaw) Ry(pitch) Rx(roll) dotted with a: R^T a.
+    bx = cy * cp * ax + sy * cp * ay - sp * az
+    by = (cy * sp * sr - sy * cr) * ax + (sy * sp * sr + cy * cr) * ay + cp * sr * az
+    bz = (cy * sp * cr + sy * sr) * ax + (sy * sp * cr - cy * sr) * ay + cp * cr * az
+    return f[0] - bx, f[1] - by, f[2] - bz

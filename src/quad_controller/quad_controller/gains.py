@@ -73,7 +73,7 @@ def load_gains(path: str | Path) -> ControllerGains:
     return gains_from_mapping(data, source=str(path))
 
 
-def _keys(node: Any, allowed: tuple[str, ...], where: str, *, required: tuple[str, ...] | None = None) -> None:
+def check_mapping(node: Any, allowed: tuple[str, ...], where: str, *, required: tuple[str, ...] | None = None) -> None:
     if not isinstance(node, Mapping):
         raise ConfigError(f"{where}: expected a mapping with the keys {', '.join(allowed)}, got {node!r}")
     unknown = sorted(str(k) for k in set(node) - set(allowed))
@@ -84,7 +84,7 @@ def _keys(node: Any, allowed: tuple[str, ...], where: str, *, required: tuple[st
         raise ConfigError(f"{where}: missing key {missing[0]!r}")
 
 
-def _scalar(node: Any, units: dict[str, float], where: str) -> float:
+def unit_value(node: Any, units: dict[str, float], where: str) -> float:
     if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
         raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
     if not isinstance(node["unit"], str) or node["unit"] not in units:  # a list or mapping is not hashable
@@ -97,14 +97,14 @@ def _scalar(node: Any, units: dict[str, float], where: str) -> float:
 
 
 def _pid(node: Any, units: dict[str, dict[str, float]], where: str) -> PIDGains:
-    _keys(node, _PID_KEYS, where)
+    check_mapping(node, _PID_KEYS, where)
     values: dict[str, float | None] = {}
     for key in _PID_KEYS:
         here = f"{where}.{key}"
         if key in ("integral_limit", "output_limit") and node[key] is None:
             values[key] = None  # explicit null: no limit
             continue
-        v = _scalar(node[key], units[key], here)
+        v = unit_value(node[key], units[key], here)
         if key in ("kp", "ki", "kd") and v < 0.0:
             raise ConfigError(f"{here}: must be >= 0 (allowed range [0, inf)), got {v}")
         if key in ("integral_limit", "output_limit") and not v > 0.0:
@@ -114,7 +114,7 @@ def _pid(node: Any, units: dict[str, dict[str, float]], where: str) -> PIDGains:
 
 
 def gains_from_mapping(data: Any, *, source: str = "<memory>") -> ControllerGains:
-    _keys(data, _TOP_KEYS, source)
+    check_mapping(data, _TOP_KEYS, source)
     pids = {
         ch: _pid(data[ch], _ALTITUDE_UNITS if ch == "altitude" else _ANGLE_UNITS, f"{source}: {ch}") for ch in _CHANNELS
     }
@@ -127,7 +127,7 @@ def gains_from_mapping(data: Any, *, source: str = "<memory>") -> ControllerGain
             )
         return v
 
-    _keys(data["filter"], ("time_constant",), f"{source}: filter")
+    check_mapping(data["filter"], ("time_constant",), f"{source}: filter")
     tau = quantity(data["filter"]["time_constant"], "time", where=f"{source}: filter.time_constant")
     if isinstance(tau, list) or not tau > 0.0:
         raise ConfigError(

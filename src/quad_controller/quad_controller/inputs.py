@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from quad_msgs_bridge.rotations import Quat, quaternion_to_euler
 
 from .controller import ControllerInput, Setpoint
+from .position import PositionState
 
 Vec3 = Sequence[float]
 
@@ -62,3 +63,32 @@ def setpoint_record(altitude: float, orientation: Quat) -> Setpoint:
     """The controller's Setpoint from the setpoint topic: altitude and the attitude's Euler angles."""
     roll, pitch, yaw = quaternion_to_euler(orientation)
     return Setpoint(z=altitude, roll=roll, pitch=pitch, yaw=yaw)
+
+
+def world_velocity(orientation: Quat, body_velocity: Vec3) -> tuple[float, float, float]:
+    """R(q) v: a base_link velocity in the world, with q normalised (odometry's twist is in base_link)."""
+    x, y, z, w = orientation
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    u, v, s = body_velocity
+    return (
+        (1.0 - 2.0 * (y * y + z * z)) * u + 2.0 * (x * y - w * z) * v + 2.0 * (x * z + w * y) * s,
+        2.0 * (x * y + w * z) * u + (1.0 - 2.0 * (x * x + z * z)) * v + 2.0 * (y * z - w * x) * s,
+        2.0 * (x * z - w * y) * u + 2.0 * (y * z + w * x) * v + (1.0 - 2.0 * (x * x + y * y)) * s,
+    )
+
+
+def heading(orientation: Quat) -> float:
+    """The ZYX yaw (rad) of a quaternion (x, y, z, w); its norm cancels out."""
+    x, y, z, w = orientation
+    return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+
+
+def position_state(*, position: Vec3, orientation: Quat, body_velocity: Vec3) -> PositionState | None:
+    """The position loop's state from odometry: world position and velocity, and heading.
+
+    None for an all-zero quaternion, which a message may carry and no rotation is."""
+    if not any(orientation):
+        return None
+    px, py, pz = position
+    return PositionState((px, py, pz), world_velocity(orientation, body_velocity), heading(orientation))

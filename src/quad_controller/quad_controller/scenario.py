@@ -20,6 +20,10 @@ File format (config/scenarios/*.yaml), quantities as in the vehicle file::
 
 A segment holds its value from its ``from`` time until the next segment's; the first
 segment starts at 0 s and the times strictly increase.
+
+A mission scenario has a ``trajectory:`` section instead of ``setpoints:`` (a position
+reference for the position loop, trajectory_spec.py has its form), an optional ``tracking:``
+section, and may leave ``duration`` out when its trajectory has a length of its own (waypoints).
 """
 
 from __future__ import annotations
@@ -38,9 +42,13 @@ from quad_msgs_bridge.vehicle import VehicleParams
 
 from .controller import Setpoint
 from .errors import ControllerError
+from .gains import check_mapping
+from .reference import Reference
+from .trajectory_spec import Tracking, reference_from_mapping, tracking_from_mapping
 
 CHANNELS: dict[str, str] = {"altitude": "length", "roll": "angle", "pitch": "angle", "yaw": "angle"}
 _TOP_KEYS = ("name", "initial_state", "duration", "setpoints")
+_MISSION_KEYS = ("name", "initial_state", "duration", "trajectory", "tracking")
 _ROTOR_SPEED_WORDS = ("hover", "idle")
 _END_EVENTS = (contract.EVENT_CRASH, contract.EVENT_FLIP, contract.EVENT_COLLISION)
 
@@ -57,12 +65,20 @@ class Scenario:
     initial_position: tuple[float, float, float]  # m, world ENU
     rotor_speed: str | float  # "hover", "idle" or rad/s
     duration: float  # s
-    altitude: tuple[Segment, ...]
-    roll: tuple[Segment, ...]
-    pitch: tuple[Segment, ...]
-    yaw: tuple[Segment, ...]
+    altitude: tuple[Segment, ...] = ()
+    roll: tuple[Segment, ...] = ()
+    pitch: tuple[Segment, ...] = ()
+    yaw: tuple[Segment, ...] = ()
     end_on: tuple[str, ...] = _END_EVENTS
+    # A mission: the position reference the position loop follows (no setpoints then), and its scoring.
+    reference: Reference | None = field(default=None, compare=False)
+    tracking: Tracking | None = None
     source: str = field(default="<memory>", compare=False)
+
+    @property
+    def is_mission(self) -> bool:
+        """Flown by the position loop on a trajectory, rather than on altitude and attitude setpoints."""
+        return self.reference is not None
 
     def initial_rotor_speed(self, params: VehicleParams) -> float:
         """rad/s of every rotor at t = 0."""
@@ -80,6 +96,8 @@ class Scenario:
 
     def setpoint_at(self, t: float) -> Setpoint:
         """The setpoint in force at sim time t (s); after the last segment its value holds."""
+        if self.is_mission:
+            raise ControllerError(f"{self.name}: a mission scenario has a trajectory, not setpoints")
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0.0:
             raise ControllerError(f"scenario time must be a finite number >= 0 s, got {t!r}")
         return Setpoint(z=_at(self.altitude, t), roll=_at(self.roll, t), pitch=_at(self.pitch, t), yaw=_at(self.yaw, t))
@@ -117,17 +135,6 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_mapping(data, source=str(path))
 
 
-def _keys(node: Any, allowed: tuple[str, ...], where: str) -> None:
-    if not isinstance(node, Mapping):
-        raise ConfigError(f"{where}: expected a mapping with the keys {', '.join(allowed)}, got {node!r}")
-    unknown = sorted(str(k) for k in set(node) - set(allowed))
-    if unknown:
-        raise ConfigError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(allowed)})")
-    missing = [k for k in allowed if k not in node]
-    if missing:
-        raise ConfigError(f"{where}: missing key {missing[0]!r}")
-
-
 def _single(node: Any, dimension: str, where: str) -> float:
     value = quantity(node, dimension, where=where)
     if isinstance(value, list):
@@ -140,12 +147,16 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
     if isinstance(data, Mapping) and "end_on" in data:  # the one optional key
         end_on = _end_on(data["end_on"], f"{source}: end_on")
         data = {k: v for k, v in data.items() if k != "end_on"}
-    _keys(data, _TOP_KEYS, source)
+    mission = isinstance(data, Mapping) and "trajectory" in data
+    if mission:
+        check_mapping(data, _MISSION_KEYS, source, required=("name", "initial_state", "trajectory"))
+    else:
+        check_mapping(data, _TOP_KEYS, source)
     if not isinstance(data["name"], str) or not data["name"]:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {data['name']!r}")
 
     init = data["initial_state"]
-    _keys(init, ("position", "rotor_speed"), f"{source}: initial_state")
+    check_mapping(init, ("position", "rotor_speed"), f"{source}: initial_state")
     position = quantity(init["position"], "length", where=f"{source}: initial_state.position")
     if not isinstance(position, list) or len(position) != 3:
         raise ConfigError(f"{source}: initial_state.position: expected three lengths [x, y, z]")
@@ -164,12 +175,30 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
         if rotor_speed < 0.0:
             raise ConfigError(f"{source}: initial_state.rotor_speed: must be >= 0, got {rotor_speed}")
 
-    duration = _single(data["duration"], "time", f"{source}: duration")
-    if not duration > 0.0:
-        raise ConfigError(f"{source}: duration: must be > 0 s, got {duration}")
+    duration: float | None = None
+    if "duration" in data:
+        duration = _single(data["duration"], "time", f"{source}: duration")
+        if not duration > 0.0:
+            raise ConfigError(f"{source}: duration: must be > 0 s, got {duration}")
+    if mission:
+        base = Path(source).parent if source != "<memory>" else None
+        reference = reference_from_mapping(
+            data["trajectory"], where=f"{source}: trajectory", duration=duration, base=base
+        )
+        return Scenario(
+            name=data["name"],
+            initial_position=(position[0], position[1], position[2]),
+            rotor_speed=rotor_speed,
+            duration=duration if duration is not None else reference.duration,
+            end_on=end_on,
+            reference=reference,
+            tracking=tracking_from_mapping(data.get("tracking"), where=f"{source}: tracking", reference=reference),
+            source=source,
+        )
+    assert duration is not None  # a required key of a setpoint scenario
 
     sp = data["setpoints"]
-    _keys(sp, tuple(CHANNELS), f"{source}: setpoints")
+    check_mapping(sp, tuple(CHANNELS), f"{source}: setpoints")
     channels = {ch: _segments(sp[ch], dim, f"{source}: setpoints.{ch}") for ch, dim in CHANNELS.items()}
     return Scenario(
         name=data["name"],
@@ -178,7 +207,7 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
         duration=duration,
         end_on=end_on,
         source=source,
-        **channels,
+        **channels,  # type: ignore[arg-type]
     )
 
 
@@ -197,7 +226,7 @@ def _segments(node: Any, dimension: str, where: str) -> tuple[Segment, ...]:
     segments: list[Segment] = []
     for i, entry in enumerate(node):
         here = f"{where}[{i}]"
-        _keys(entry, ("from", "value"), here)
+        check_mapping(entry, ("from", "value"), here)
         start = _single(entry["from"], "time", f"{here}.from")
         value = _single(entry["value"], dimension, f"{here}.value")
         if i == 0 and start != 0.0:

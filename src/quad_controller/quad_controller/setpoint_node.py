@@ -19,6 +19,7 @@ from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.rotations import euler_to_quaternion
 from quad_msgs_bridge.runtime import run_node
 
+from .reference import parse_offset
 from .scenario import load_scenario
 
 
@@ -63,12 +64,9 @@ class SetpointNode(ComposableNode):
 
 def _offset(value: object) -> tuple[float, float, float]:
     try:
-        x, y, z = (float(v) for v in value)  # type: ignore[attr-defined]
-    except (TypeError, ValueError):
-        raise ConfigError(f"offset: expected [x, y, z] in m, got {value!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, z)):
-        raise ConfigError(f"offset: expected finite numbers (m), got {[x, y, z]}")
-    return x, y, z
+        return parse_offset(value)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def main(args: list[str] | None = None) -> int:

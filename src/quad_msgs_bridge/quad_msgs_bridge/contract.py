@@ -16,6 +16,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 # Frames (REP-103/105): world ENU, body FLU; the IMU sits at the body origin.
 WORLD_FRAME = "odom"
@@ -75,8 +76,21 @@ MOTOR_COMMAND = Topic(
     "command/motor_speed", JointState, RELIABLE, "rotor speed command, rad/s; stamp = sim time of the state it answers"
 )
 SETPOINT = Topic(
-    "setpoint", PoseStamped, RELIABLE, "altitude (position.z) and attitude (orientation) reference; x, y unused"
+    "setpoint",
+    PoseStamped,
+    RELIABLE,
+    "altitude (position.z) and attitude (orientation) reference; x, y: the horizontal position reference, if any",
 )
+# The position reference, RotorS's way: one point per lockstep step, stamped with that step.
+TRAJECTORY = Topic(
+    "command/trajectory",
+    MultiDOFJointTrajectory,
+    RELIABLE,
+    "position reference: one point of joint base_link (transform in odom, velocity and acceleration in odom); "
+    "stamp = the step",
+)
+# The joint a trajectory point is for: the vehicle's body.
+TRAJECTORY_JOINT = BODY_FRAME
 
 EVENTS = Topic(
     "sim/events",
@@ -125,6 +139,7 @@ ALL_TOPICS = (
     MOTOR_SPEEDS,
     MOTOR_COMMAND,
     SETPOINT,
+    TRAJECTORY,
     EVENTS,
     GPS_FIX,
     GPS_VELOCITY,

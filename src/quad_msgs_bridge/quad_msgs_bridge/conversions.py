@@ -23,9 +23,10 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
 from std_msgs.msg import Header
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from . import fastmsg
-from .contract import BODY_FRAME, CAMERA_FRAME, GPS_FRAME, IMU_FRAME, WORLD_FRAME
+from .contract import BODY_FRAME, CAMERA_FRAME, GPS_FRAME, IMU_FRAME, TRAJECTORY_JOINT, WORLD_FRAME
 from .errors import MessageError
 
 NS = 1_000_000_000
@@ -272,6 +273,74 @@ def setpoint_values(msg: PoseStamped) -> SetpointValues:
 def read_setpoint(msg: PoseStamped) -> SetpointReading:
     v = setpoint_values(msg)
     return SetpointReading(v.stamp_ns, v.altitude, np.array(v.orientation))
+
+
+# -- the position reference (command/trajectory) ----------------------------------------------------
+
+
+class TrajectoryValues(NamedTuple):
+    stamp_ns: int
+    position: Vec3  # m, odom
+    velocity: Vec3  # m/s, odom
+    acceleration: Vec3  # m/s^2, odom
+    yaw: float  # rad, the heading of the point's rotation (ZYX)
+    yaw_rate: float  # rad/s, the velocity's angular z
+
+
+_JOINTS = [TRAJECTORY_JOINT]
+
+
+def trajectory_msg(
+    *, stamp_ns: int, position: Vector, velocity: Vector, acceleration: Vector, yaw: float, yaw_rate: float = 0.0
+) -> MultiDOFJointTrajectory:
+    """One reference point for now: position and heading as the transform, velocity and acceleration as twists."""
+    half = 0.5 * float(yaw)
+    where = fastmsg.transform(
+        fastmsg.vector3(float(position[0]), float(position[1]), float(position[2])),
+        fastmsg.quaternion(0.0, 0.0, math.sin(half), math.cos(half)),
+    )
+    zero = fastmsg.vector3(0.0, 0.0, 0.0)
+    return fastmsg.multi_dof_trajectory(
+        _header(stamp_ns, WORLD_FRAME),
+        list(_JOINTS),
+        where,
+        fastmsg.twist(_vector3(velocity), fastmsg.vector3(0.0, 0.0, float(yaw_rate))),
+        fastmsg.twist(_vector3(acceleration), zero),
+    )
+
+
+def trajectory_values(msg: MultiDOFJointTrajectory) -> TrajectoryValues:
+    """The first point of the first joint (RotorS's controllers read it the same way).
+
+    Velocities and accelerations may be left empty (a position-only waypoint, as RotorS's
+    waypoint publisher sends): they read as zero.
+    """
+    points = msg._points
+    if not points:
+        raise MessageError("trajectory holds no point")
+    point = points[0]
+    if not point._transforms:
+        raise MessageError("trajectory point holds no transform")
+    tf = point._transforms[0]
+    p, q = tf._translation, tf._rotation
+    position = (p._x, p._y, p._z)
+    qx, qy, qz, qw = q._x, q._y, q._z, q._w
+    velocity, yaw_rate = (0.0, 0.0, 0.0), 0.0
+    acceleration = (0.0, 0.0, 0.0)
+    if point._velocities:
+        tw = point._velocities[0]
+        velocity, yaw_rate = (tw._linear._x, tw._linear._y, tw._linear._z), tw._angular._z
+    if point._accelerations:
+        tw = point._accelerations[0]
+        acceleration = (tw._linear._x, tw._linear._y, tw._linear._z)
+    if not all(map(_isfinite, (*position, qx, qy, qz, qw, *velocity, yaw_rate, *acceleration))):
+        raise MessageError("trajectory holds NaN or Inf")
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if abs(norm - 1.0) > 1e-3:
+        raise MessageError(f"trajectory rotation must be a unit quaternion, norm is {norm:.4f}")
+    yaw = math.atan2(2.0 * (qw * qz + qx * qy), qw * qw + qx * qx - qy * qy - qz * qz)
+    stamp = msg._header._stamp
+    return TrajectoryValues(stamp._sec * NS + stamp._nanosec, position, velocity, acceleration, yaw, yaw_rate)
 
 
 # -- the optional sensors: GPS and barometer (encoders only; readers are other people's code) ---------

@@ -17,13 +17,14 @@ import os
 from collections.abc import Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import (
     Point,
     Pose,
     PoseStamped,
     PoseWithCovariance,
     Quaternion,
+    Transform,
     Twist,
     TwistWithCovariance,
     Vector3,
@@ -32,6 +33,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 # What the generated constructors set: later assignments through the properties are
 # checked when the user asked for it (ROS_PYTHON_CHECK_FIELDS=1), as on any message.
@@ -154,4 +156,42 @@ def pose_stamped(head: Header, where: Pose) -> PoseStamped:
     m._check_fields = CHECK_FIELDS
     m._header = head
     m._pose = where
+    return m
+
+
+def twist(linear: Vector3, angular: Vector3) -> Twist:
+    t = _new(Twist)
+    t._check_fields = CHECK_FIELDS
+    t._linear = linear
+    t._angular = angular
+    return t
+
+
+def transform(translation: Vector3, rotation: Quaternion) -> Transform:
+    t = _new(Transform)
+    t._check_fields = CHECK_FIELDS
+    t._translation = translation
+    t._rotation = rotation
+    return t
+
+
+def multi_dof_trajectory(
+    head: Header, joint_names: list[str], where: Transform, velocity: Twist, acceleration: Twist
+) -> MultiDOFJointTrajectory:
+    """One point of one joint, due now (time_from_start 0): what command/trajectory carries per step."""
+    d = _new(Duration)
+    d._check_fields = CHECK_FIELDS
+    d._sec = 0
+    d._nanosec = 0
+    point = _new(MultiDOFJointTrajectoryPoint)
+    point._check_fields = CHECK_FIELDS
+    point._transforms = [where]
+    point._velocities = [velocity]
+    point._accelerations = [acceleration]
+    point._time_from_start = d
+    m = _new(MultiDOFJointTrajectory)
+    m._check_fields = CHECK_FIELDS
+    m._header = head
+    m._joint_names = joint_names
+    m._points = [point]
     return m
