@@ -3,17 +3,23 @@
 # the paper's altitude and attitude loops: horizontal position error -> velocity setpoint,
 # velocity error -> acceleration setpoint, acceleration -> roll and pitch through the yaw and
 # the tilt limit. z goes to the paper's altitude loop unchanged (Table II).
+# The gains are PX4's defaults. The paper's attitude loops (wn 5 rad/s, damping 0.6) leave the
+# outer loop little room: in the linear model of docs/position-control.md these gains give a
+# least damping of 0.54, while position kp 1.5 with vel_kp 3 (which tracks the circle tighter)
+# leaves a mode at 3.4 rad/s with damping 0.015 that rings for seconds after a waypoint step.
 position:
-  # Position error -> velocity setpoint: (m/s) per m (PX4: MPC_XY_P, default 0.95).
-  kp: {value: 1.5, unit: 1/s}
-  # Velocity error -> acceleration setpoint: (m/s^2) per (m/s) (PX4: MPC_XY_VEL_P_ACC, 1.8).
-  vel_kp: {value: 3.0, unit: 1/s}
-  # (m/s^2) per (m/s s) (PX4: MPC_XY_VEL_I_ACC, 0.4): takes out a steady push such as wind.
-  vel_ki: {value: 0.8, unit: 1/s^2}
-  # (m/s^2) per (m/s^2), on the measured velocity's rate (PX4: MPC_XY_VEL_D_ACC, 0.2).
+  # Position error -> velocity setpoint: (m/s) per m (PX4: MPC_XY_P).
+  kp: {value: 0.95, unit: 1/s}
+  # Velocity error -> acceleration setpoint: (m/s^2) per (m/s) (PX4: MPC_XY_VEL_P_ACC).
+  vel_kp: {value: 1.8, unit: 1/s}
+  # (m/s^2) per (m/s s) (PX4: MPC_XY_VEL_I_ACC): takes out a steady push such as wind.
+  vel_ki: {value: 0.4, unit: 1/s^2}
+  # (m/s^2) per (m/s^2), on the acceleration error (the reference's acceleration minus the
+  # measured velocity's rate). PX4's MPC_XY_VEL_D_ACC is 0.2 on the measured rate alone; here it
+  # is off: on this vehicle it did not help.
   vel_kd: {value: 0.0, unit: "1"}
-  # Bound on the integral state (m/s x s): 1 m x vel_ki = 0.8 m/s^2, about 4.7 deg of tilt.
-  vel_integral_limit: {value: 1.0, unit: m}
+  # Bound on the integral state (m/s x s): 2 m x vel_ki = 0.8 m/s^2, about 4.7 deg of tilt.
+  vel_integral_limit: {value: 2.0, unit: m}
   # The velocity setpoint's horizontal norm (PX4: MPC_XY_VEL_MAX, 12 m/s on a larger vehicle).
   max_speed: {value: 3.0, unit: m/s}
   # The thrust vector's tilt from vertical (PX4: MPC_TILTMAX_AIR, 45 deg). Below the attitude

@@ -5,7 +5,7 @@ the derivation), horizontal only; z goes to the paper's altitude loop as it is:
 
     v_sp  = kp (p_ref - p) + v_ref                     m/s, horizontal norm <= max_speed
     a_ff  = a_ref + (2 damping / wn) j_ref + s_ref / wn^2   the attitude lag's inverse
-    a_sp  = vel_kp (v_sp - v) + vel_ki int(v_sp - v) - vel_kd dv/dt + a_ff
+    a_sp  = vel_kp (v_sp - v) + vel_ki int(v_sp - v) + vel_kd (a_ref - dv/dt) + a_ff
             horizontal norm <= (g + a_ref_z) tan(max_tilt); no integration while saturated outwards
     (X, Y, Z) = Rz(-yaw) (a_sp_x, a_sp_y, g + a_ref_z)    the thrust direction in the heading frame
     pitch = atan2(X, Z), roll = atan2(-Y, hypot(X, Z))     ZYX Euler angles of that direction
@@ -107,12 +107,12 @@ class PositionController:
                 self._previous_jerk = (jx, jy)
             self._previous_acceleration = (rax, ray)
 
-        # Velocity -> acceleration setpoint (PID, derivative on the measured velocity).
+        # Velocity -> acceleration setpoint (PID; D on the acceleration error, no kick from a waypoint step).
         evx, evy = svx - vx, svy - vy
         dx = dy = 0.0
         previous_v = self._previous_velocity
         if g.vel_kd > 0.0 and previous_v is not None and dt > 0.0:
-            dx, dy = -(vx - previous_v[0]) / dt, -(vy - previous_v[1]) / dt
+            dx, dy = rax - (vx - previous_v[0]) / dt, ray - (vy - previous_v[1]) / dt
         self._previous_velocity = (vx, vy)
         ix, iy = self.integral
         ax = g.vel_kp * evx + g.vel_ki * ix + g.vel_kd * dx + ffx

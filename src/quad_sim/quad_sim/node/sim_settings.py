@@ -100,6 +100,11 @@ PARAMETERS: dict[str, Param] = {
     "sensor_rate": Param(500.0, "sensor messages (and control steps) per sim second, Hz"),
     "real_time_factor": Param(1.0, "sim seconds per wall second when free-running", live=True),
     "initial_position": Param([0.0, 0.0, 0.0], "[x, y, z] m of the body origin in odom; z = 0 rests on the ground"),
+    "initial_positions": Param(
+        [0.0],
+        "[x0, y0, z0, x1, ...] m: each vehicle's own start (3 numbers a vehicle); [0.0] = initial_position "
+        "and the formation",
+    ),
     "initial_rotor_speed": Param(0.0, "rad/s of every rotor at t = 0; below the idle speed means idle"),
     "wait_for_subscribers": Param(0, "before the first step, wait until odom has this many subscribers"),
     "startup_timeout": Param(30.0, "wall s to wait for wait_for_subscribers before giving up (exit 5)"),
@@ -189,13 +194,21 @@ def choice(name: str, value: object, allowed: list[str]) -> str:
 
 
 def start_positions(values: Mapping[str, Any]) -> tuple[Position, ...]:
-    """Vehicle i at initial_position plus its place in the formation (vehicle 0 at initial_position)."""
+    """Vehicle i at initial_position plus its place in the formation (vehicle 0 at initial_position),
+    or at its own place in initial_positions when that is given."""
     position = [float(v) for v in values["initial_position"]]
     if len(position) != 3:
         raise SimError(f"initial_position: expected [x, y, z] in m, got {position}")
     n = values["vehicles"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise SimError(f"vehicles must be an integer >= 1, got {n!r}")
+    own = [float(v) for v in values.get("initial_positions", [0.0])]
+    if own != [0.0]:
+        if len(own) != 3 * n or not all(math.isfinite(v) for v in own):
+            raise SimError(f"initial_positions: expected {3 * n} finite numbers (x, y, z of {n} vehicles), got {own}")
+        if any(own[3 * i + 2] < 0.0 for i in range(n)):
+            raise SimError(f"initial_positions: a vehicle starts below the ground (z < 0): {own}")
+        return tuple((own[3 * i], own[3 * i + 1], own[3 * i + 2]) for i in range(n))
     spacing = positive("spacing", values["spacing"])
     kind = Formation(choice("formation", values["formation"], [f.value for f in Formation]))
     offsets = formation_positions(n, kind, spacing, z=0.0)

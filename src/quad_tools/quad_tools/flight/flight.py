@@ -24,6 +24,7 @@ from rclpy.clock import ClockType
 from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
+from quad_controller.trajectory_spec import Tracking
 from quad_msgs_bridge import contract
 from quad_msgs_bridge.intra import IntraProcess, IntraProcessExecutor, full_collections_deferred
 from quad_msgs_bridge.runtime import (
@@ -76,6 +77,7 @@ class FlightPlan:
     realtime: float | None = None  # None: lockstep; else the free-running real-time factor
     startup_timeout: float = 30.0  # wall s for every node to appear (the simulator's own bound)
     on_timeout: str = "stop"  # the simulator's policy, named in a stall's message
+    tracking: Tracking | None = None  # a mission: how its tracking is scored (summary.json)
 
     def __post_init__(self) -> None:
         if self.layout is Layout.ISOLATED and not self.intra_process:
@@ -202,7 +204,7 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
     summaries: dict[str, Summary] = {}
     try:
         for ns, record in monitor.records.items():
-            summaries[ns] = summarize(record, wall_time=wall, sensor_period=1.0 / SENSOR_RATE)
+            summaries[ns] = summarize(record, wall_time=wall, sensor_period=1.0 / SENSOR_RATE, tracking=plan.tracking)
     except ValueError as exc:
         # Stopped before the first steps: say so in the file rather than leave none.
         data["summary_error"] = str(exc)
@@ -444,7 +446,16 @@ def _say(text: str, plan: FlightPlan, *, end: str = "\n", force: bool = False) -
 
 def _print_summary(s: Summary, namespace: str = "") -> None:
     lines = [f"{namespace}:"] if namespace else []
-    lines += [
+    lines += _tracking_lines(s) if s.path_length_m is not None else _attitude_lines(s)
+    lines.append(f"rotor speed {s.rotor_speed_min_rpm:.0f} - {s.rotor_speed_max_rpm:.0f} RPM")
+    lines.append(
+        f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
+    )
+    print("\n".join(lines), flush=True)
+
+
+def _attitude_lines(s: Summary) -> list[str]:
+    lines = [
         f"altitude: {s.altitude_start:.3f} -> {s.altitude_setpoint:.3f} m, rise time "
         + (f"{s.altitude_rise_time:.2f} s" if s.altitude_rise_time is not None else "n/a")
         + f", overshoot {s.altitude_overshoot_percent:.1f} %, final error {s.altitude_final_error * 100:.1f} cm",
@@ -457,8 +468,23 @@ def _print_summary(s: Summary, namespace: str = "") -> None:
         f"roll tracking rms {s.roll_rms_error_deg:.2f} deg; filter vs truth rms "
         + (f"{s.filter_roll_rms_error_deg:.2f} deg" if s.filter_roll_rms_error_deg is not None else "n/a")
     )
-    lines.append(f"rotor speed {s.rotor_speed_min_rpm:.0f} - {s.rotor_speed_max_rpm:.0f} RPM")
-    lines.append(
-        f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
-    )
-    print("\n".join(lines), flush=True)
+    return lines
+
+
+def _tracking_lines(s: Summary) -> list[str]:
+    if s.position_rms_error_m is None or s.position_max_error_m is None or s.altitude_max_error_m is None:
+        lines = [f"position error: n/a (the flight ended before {s.tracking_from_s:.2f} s)"]
+    else:
+        lines = [
+            f"position error after {s.tracking_from_s:.2f} s: rms {s.position_rms_error_m * 100:.2f} cm, "
+            f"max {s.position_max_error_m * 100:.2f} cm; altitude within {s.altitude_max_error_m * 100:.2f} cm"
+        ]
+    lines.append(f"path {s.path_length_m:.2f} m flown, {s.reference_path_length_m:.2f} m of reference")
+    for i, settled in enumerate(s.waypoint_settling_s or []):
+        final = (s.waypoint_final_error_m or [])[i]
+        shown = f"settled in {settled:.2f} s" if settled is not None else "did not settle"
+        lines.append(
+            f"waypoint {i}: {shown} (within {s.settling_radius_m:g} m for {s.settled_for_s:g} s), "
+            f"final error {final * 100:.1f} cm"
+        )
+    return lines

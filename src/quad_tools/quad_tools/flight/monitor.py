@@ -9,6 +9,7 @@ shares the same clock and events.
 
 from __future__ import annotations
 
+import math
 import struct
 import time
 from collections import deque
@@ -64,6 +65,7 @@ class Record:
     motor_speeds: Series = field(default_factory=Series)  # rad/s
     command: Series = field(default_factory=Series)  # rad/s
     setpoint: Series = field(default_factory=Series)  # z, qx qy qz qw
+    reference: Series = field(default_factory=Series)  # command/trajectory: x y z, yaw, vx vy vz, ax ay az
     clock_raw: list[int] = field(default_factory=list)  # every /clock message, re-sends included
     events: list[EventReading] = field(default_factory=list)  # sim/events, in arrival order
     # Per command (the first of each stamp), as it arrived here: its stamp (ns), how many steps the
@@ -126,6 +128,7 @@ class Monitor(ComposableNode):
                 (contract.MOTOR_SPEEDS, _on_speeds),
                 (contract.MOTOR_COMMAND, _on_command),
                 (contract.SETPOINT, _on_setpoint),
+                (contract.TRAJECTORY, _on_reference),
             ):
                 name = f"{ns}/{topic.name}" if ns else topic.name
                 timed = topic is contract.MOTOR_COMMAND  # its lateness is taken as it arrives
@@ -208,7 +211,7 @@ class Monitor(ComposableNode):
         per_vehicle = sum(
             x.received
             for r in self._records.values()
-            for x in (r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint)
+            for x in (r.odom, r.estimate, r.motor_speeds, r.command, r.setpoint, r.reference)
         )
         return len(self._pending) + self._record.clock.received + per_vehicle
 
@@ -281,3 +284,19 @@ def _on_setpoint(record: Record, msg: Any) -> None:
     pose = msg._pose
     q = pose._orientation
     record.setpoint.add(conversions.stamp_to_ns(msg._header._stamp), [pose._position._z, q._x, q._y, q._z, q._w])
+
+
+def _on_reference(record: Record, msg: Any) -> None:
+    # The first point of the first joint, as position_node reads it; velocity and acceleration may be absent.
+    points = msg._points
+    if not points or not points[0]._transforms:
+        return
+    point = points[0]
+    tf = point._transforms[0]
+    p, q = tf._translation, tf._rotation
+    yaw = math.atan2(2.0 * (q._w * q._z + q._x * q._y), q._w * q._w + q._x * q._x - q._y * q._y - q._z * q._z)
+    row = [p._x, p._y, p._z, yaw]
+    for twists in (point._velocities, point._accelerations):
+        v = twists[0]._linear if twists else None
+        row += [v._x, v._y, v._z] if v is not None else [0.0, 0.0, 0.0]
+    record.reference.add(conversions.stamp_to_ns(msg._header._stamp), row)

@@ -28,9 +28,11 @@ from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.formation import Formation, formation_positions
 from quad_tools.errors import CliError
 
+from . import missions
 from .flight import SENSOR_RATE, FlightPlan, Layout, fly
 from .graph import NodeSpec
 from .interrupt import CtrlC
+from .missions import Mission
 
 
 def _positive_float(text: str) -> float:
@@ -68,7 +70,11 @@ def _vehicle_count(text: str) -> int:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default="paper", help="name in config/scenarios/ or a path (default: paper)")
+    parser.add_argument(
+        "--scenario",
+        default=None,
+        help="name in config/scenarios/ or a path (default: paper; with --waypoints, the initial state only)",
+    )
     parser.add_argument("--duration", type=_positive_float, default=None, help="sim seconds (default: the scenario's)")
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<scenario>-<time>)")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet window (needs a display)")
@@ -185,9 +191,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="vehicle i's altitude setpoints are raised by i * DZ m (default 0), so each flies its own scenario",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
+    missions.add_arguments(parser, _positive_float)
 
 
-def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespace, duration: float) -> list[NodeSpec]:
+def graph_specs(
+    scenario: Scenario, scenario_path: Path, args: argparse.Namespace, duration: float, mission: Mission | None = None
+) -> list[NodeSpec]:
     vehicle = load_vehicle(args.params_file) if args.params_file else None
     lockstep = args.realtime is None
     common: dict[str, object] = {"use_sim_time": True}
@@ -211,10 +220,12 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
-        # The PID node, our monitor and (when recording) our recorder read odom:
+        # The chain's readers of odom, our monitor and (when recording) our recorder:
         # wait for all of them so the run is whole from step 0.
-        "wait_for_subscribers": 2 if args.no_record else 3,
+        "wait_for_subscribers": missions.odom_readers(mission, record=not args.no_record),
     }
+    if mission is not None and mission.starts is not None:  # each vehicle from its own waypoint file
+        sim["initial_positions"] = [float(v) for start in mission.starts for v in start]
     if args.vehicles > 1:
         sim.update(vehicles=int(args.vehicles), formation=str(args.formation), spacing=float(args.spacing))
     if args.params_file:
@@ -228,6 +239,18 @@ def graph_specs(scenario: Scenario, scenario_path: Path, args: argparse.Namespac
     # The sim node places vehicle i by the same formation rule, so its setpoints follow it.
     places = formation_positions(args.vehicles, Formation(args.formation), float(args.spacing))
     for i, (ns, (dx, dy, _)) in enumerate(zip(vehicle_namespaces(args.vehicles), places, strict=True)):
+        if mission is not None:
+            specs += missions.vehicle_nodes(
+                mission,
+                index=i,
+                namespace=ns,
+                offset=(dx, dy, i * float(args.stagger)),
+                common=common,
+                pid=pid,
+                lockstep=lockstep,
+                params_file=str(args.params_file),
+            )
+            continue
         setpoint: dict[str, object] = {**common, "scenario": str(scenario_path)}
         if ns:
             setpoint["offset"] = [dx, dy, i * float(args.stagger)]
@@ -268,8 +291,9 @@ def _check_sensors(name: str) -> None:
 def plan_from_args(args: argparse.Namespace) -> FlightPlan:
     """The flight the options describe; CliError (before any process or directory) for a bad one."""
     try:
-        scenario_path = resolve("scenarios", args.scenario)
-        scenario = load_scenario(scenario_path)
+        mission = missions.mission_from_args(args)
+        scenario_path = resolve("scenarios", args.scenario or "paper")
+        scenario = mission.scenario if mission is not None else load_scenario(scenario_path)
         # The world file is read here once too: a typo in it is one line now, not a node that dies at start-up.
         load_scenery(resolve("worlds", args.world))
         _check_sensors(args.sensors)
@@ -282,7 +306,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         scenario=scenario.name,
         duration=duration,
         out=out,
-        specs=graph_specs(scenario, scenario_path, args, duration),  # loads a --params-file: fail before mkdir
+        specs=graph_specs(scenario, scenario_path, args, duration, mission),  # loads a --params-file: fail before mkdir
         vehicles=args.vehicles,
         layout=Layout.ISOLATED if args.isolated else Layout.COMPOSED,
         intra_process=not args.no_intra_process,
@@ -292,6 +316,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         realtime=args.realtime,
         startup_timeout=args.startup_timeout,
         on_timeout=args.on_timeout,
+        tracking=scenario.tracking,
     )
     return plan
 

@@ -8,9 +8,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from quad_controller.trajectory_spec import Tracking
 from quad_msgs_bridge.rotations import quaternions_to_euler as euler_zyx
 
 from .monitor import Record
+from .tracking import tracking_figures
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
@@ -84,6 +86,19 @@ class Summary:
     nan_values: int
     messages: dict[str, dict[str, int]]  # per topic: received, unique stamps, re-sends, regressions, first/last stamp
     command_latency: Latency | None = None
+    # A mission's tracking (None without a reference): errors after tracking_from_s, path lengths, and
+    # each waypoint's settling time (RotorS's: within settling_radius_m for settled_for_s).
+    tracking_from_s: float | None = None
+    position_rms_error_m: float | None = None
+    position_max_error_m: float | None = None
+    altitude_max_error_m: float | None = None
+    path_length_m: float | None = None
+    reference_path_length_m: float | None = None
+    settling_radius_m: float | None = None
+    settled_for_s: float | None = None
+    waypoints_settled: int | None = None
+    waypoint_settling_s: list[float | None] | None = None
+    waypoint_final_error_m: list[float] | None = None
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -95,7 +110,7 @@ def _step_on(t: np.ndarray, series_t: np.ndarray, values: np.ndarray) -> np.ndar
     return values[idx]
 
 
-def summarize(rec: Record, *, wall_time: float, sensor_period: float) -> Summary:
+def summarize(rec: Record, *, wall_time: float, sensor_period: float, tracking: Tracking | None = None) -> Summary:
     odom_t, odom = rec.odom.t, rec.odom.values
     if len(odom_t) < 2:
         raise ValueError("the run produced fewer than two odometry messages")
@@ -179,7 +194,30 @@ def summarize(rec: Record, *, wall_time: float, sensor_period: float) -> Summary
                 ("motor_speeds", rec.motor_speeds),
                 ("command/motor_speed", rec.command),
                 ("setpoint", rec.setpoint),
+                ("command/trajectory", rec.reference),
             )
         },
         command_latency=latency(rec.latency, len(rec.clock.stamps)),
+        **_tracking(rec, tracking),  # type: ignore[arg-type]
     )
+
+
+def _tracking(rec: Record, tracking: Tracking | None) -> dict[str, object]:
+    """A mission's tracking fields of the Summary; none when there is no reference to score against."""
+    if tracking is None or not rec.reference.stamps:
+        return {}
+    odom = rec.odom.values
+    f = tracking_figures(rec.odom.t, odom[:, :3], rec.reference.t, rec.reference.values, tracking)
+    return {
+        "tracking_from_s": f.settle_time,
+        "position_rms_error_m": f.position_rms_error,
+        "position_max_error_m": f.position_max_error,
+        "altitude_max_error_m": f.altitude_max_error,
+        "path_length_m": f.path_length,
+        "reference_path_length_m": f.reference_path_length,
+        "settling_radius_m": tracking.settling_radius,
+        "settled_for_s": tracking.settled_for,
+        "waypoints_settled": sum(w.settling_time is not None for w in f.waypoints) if f.waypoints else None,
+        "waypoint_settling_s": [w.settling_time for w in f.waypoints] if f.waypoints else None,
+        "waypoint_final_error_m": [w.final_error for w in f.waypoints] if f.waypoints else None,
+    }

@@ -1,0 +1,157 @@
+"""The fly options of a mission: a scenario with a trajectory, or ``--waypoints``; its nodes per vehicle.
+
+A mission replaces each vehicle's setpoint_node with trajectory_node (the reference on
+command/trajectory) and position_node (the outer loop, its setpoint into pid_node). The
+reference of every vehicle is checked here, against the vehicle and the position gains,
+before anything starts, as trajectory_node checks it again when it runs alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from quad_controller.mission import check_feasible, load_mission
+from quad_controller.position_gains import load_position_gains
+from quad_controller.scenario import Scenario, load_scenario
+from quad_controller.trajectory_spec import waypoint_file_path
+from quad_msgs_bridge.paths import default_vehicle, resolve
+from quad_msgs_bridge.vehicle import load_vehicle
+from quad_tools.errors import CliError
+
+from .graph import NodeSpec
+
+Vec3 = tuple[float, float, float]
+COMPENSATIONS = ("none", "odom")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """What each vehicle's reference is and where each vehicle starts."""
+
+    scenario: Scenario  # vehicle 0's mission (name, initial state, duration, tracking)
+    scenario_path: Path | None  # the scenario file whose trajectory is flown, if no waypoint file
+    waypoint_files: tuple[Path, ...]  # none, one for all, or one per vehicle
+    smooth_speed: float | None  # m/s: the waypoints as a minimum-snap path
+    starts: tuple[Vec3, ...] | None  # per vehicle, when each flies its own file
+    position_gains: Path
+    compensation: str  # the filter's acceleration compensation
+
+    @property
+    def per_vehicle_files(self) -> bool:
+        return len(self.waypoint_files) > 1
+
+
+def add_arguments(parser: argparse.ArgumentParser, number: Callable[[str], float]) -> None:
+    """The mission options of quadsim fly; ``number`` is fly's argparse type of a speed."""
+    parser.add_argument(
+        "--waypoints",
+        nargs="+",
+        metavar="FILE",
+        default=None,
+        help="fly RotorS waypoint files (wait_time[s] x[m] y[m] z[m] yaw[deg] per line) with the position loop: "
+        "one for every vehicle (offset by its formation place) or one per vehicle; a name in config/waypoints/ "
+        "or a path",
+    )
+    parser.add_argument(
+        "--smooth",
+        type=number,
+        default=None,
+        metavar="SPEED",
+        help="fly --waypoints as a minimum-snap path at this average speed (m/s) instead of one step per waypoint",
+    )
+    parser.add_argument(
+        "--position-gains",
+        default="",
+        metavar="FILE",
+        help="position gains file of the form of config/controller/position.yaml (default: that file)",
+    )
+    parser.add_argument(
+        "--filter-compensation",
+        choices=COMPENSATIONS,
+        default=None,
+        help="the filter's acceleration compensation: odom (the default of a mission: odom's acceleration "
+        "is taken out of the accelerometer) or none (the paper's filter, the default without a trajectory)",
+    )
+
+
+def mission_from_args(args: argparse.Namespace) -> Mission | None:
+    """The mission the options describe, checked; None for a flight on setpoints. ConfigError for a bad one."""
+    if args.smooth is not None and not args.waypoints:
+        raise CliError("--smooth is for --waypoints: it smooths a waypoint file into a minimum-snap path")
+    scenario_path = resolve("scenarios", args.scenario) if args.scenario else None
+    files = tuple(waypoint_file_path(name, None) for name in args.waypoints or ())
+    if len(files) > 1 and len(files) != args.vehicles:
+        raise CliError(f"--waypoints: {len(files)} files for {args.vehicles} vehicles (give one, or one per vehicle)")
+    if files:
+        missions = [load_mission(scenario=scenario_path, waypoints=f, smooth_speed=args.smooth) for f in files]
+    else:
+        if scenario_path is None:
+            return None
+        first = load_scenario(scenario_path)
+        if not first.is_mission:
+            if args.position_gains:
+                raise CliError(f"--position-gains: {first.name!r} flies setpoints, not a trajectory")
+            return None
+        missions = [first]
+    vehicle = load_vehicle(args.params_file or default_vehicle())
+    gains_path = resolve("controller", args.position_gains or "position")
+    gains = load_position_gains(gains_path)
+    for m in missions:
+        assert m.reference is not None
+        duration = args.duration if args.duration is not None else m.duration
+        check_feasible(m.reference, duration=duration, vehicle=vehicle, gains=gains, where=m.source)
+    return Mission(
+        scenario=missions[0],
+        scenario_path=None if files else scenario_path,
+        waypoint_files=files,
+        smooth_speed=args.smooth,
+        starts=tuple(m.initial_position for m in missions) if len(missions) > 1 else None,
+        position_gains=gains_path.resolve(),
+        compensation=args.filter_compensation or "odom",
+    )
+
+
+def vehicle_nodes(
+    mission: Mission,
+    *,
+    index: int,
+    namespace: str,
+    offset: Vec3,
+    common: dict[str, object],
+    pid: dict[str, object],
+    lockstep: bool,
+    params_file: str,
+) -> list[NodeSpec]:
+    """The nodes of vehicle ``index``: filter, pid, position loop and reference."""
+    reference: dict[str, object] = {**common, "position_gains_file": str(mission.position_gains)}
+    if mission.waypoint_files:
+        reference["waypoints"] = str(mission.waypoint_files[index if mission.per_vehicle_files else 0])
+        if mission.smooth_speed is not None:
+            reference["smooth_speed"] = float(mission.smooth_speed)
+    else:
+        reference["scenario"] = str(mission.scenario_path)
+    if namespace and not mission.per_vehicle_files:
+        reference["offset"] = list(offset)
+    position: dict[str, object] = {
+        **common,
+        "position_gains_file": str(mission.position_gains),
+        "wait_for_reference": lockstep,
+    }
+    if params_file:
+        reference["params_file"] = position["params_file"] = params_file
+    filt = {**common, "acceleration_compensation": mission.compensation}
+    return [
+        NodeSpec("filter_node", "quad_controller.filter_node", filt, "FilterNode", namespace),
+        NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode", namespace),
+        NodeSpec("position_node", "quad_controller.position_node", position, "PositionNode", namespace),
+        NodeSpec("trajectory_node", "quad_controller.trajectory_node", reference, "TrajectoryNode", namespace),
+    ]
+
+
+def odom_readers(mission: Mission | None, *, record: bool) -> int:
+    """How many readers of each vehicle's odom the simulator waits for before step 0."""
+    chain = 1 if mission is None else 2 + (mission.compensation == "odom")  # pid (+ position, + filter)
+    return chain + 1 + record  # fly's monitor, and its recorder
