@@ -6,3 +6,6 @@ initial_state:
 trajectory:
   type: waypoints
   file: hold
+# Scored from 2 s on: a hover that starts at rest in the outdoor wind is pushed off first.
+tracking:
+  settle_time: {value: 2.0, unit: s}

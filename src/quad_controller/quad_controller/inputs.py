@@ -91,4 +91,13 @@ def position_state(*, position: Vec3, orientation: Quat, body_velocity: Vec3) ->
     if not any(orientation):
         return None
     px, py, pz = position
-    return PositionState((px, py, pz), world_velocity(orientation, body_velocity), heading(orientation))
+    return PositionState(
+        (px, py, pz), world_velocity(orientation, body_velocity), heading(orientation), thrust_axis(orientation)
+    )
+
+
+def thrust_axis(orientation: Quat) -> tuple[float, float, float]:
+    """R(q) e3: the body z axis in the world, with q normalised (the thrust's direction)."""
+    x, y, z, w = orientation
+    n = x * x + y * y + z * z + w * w
+    return 2.0 * (x * z + w * y) / n, 2.0 * (y * z - w * x) / n, 1.0 - 2.0 * (x * x + y * y) / n

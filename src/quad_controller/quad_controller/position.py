@@ -5,7 +5,8 @@ the derivation), horizontal only; z goes to the paper's altitude loop as it is:
 
     v_sp  = kp (p_ref - p) + v_ref                     m/s, horizontal norm <= max_speed
     a_ff  = a_ref + (2 damping / wn) j_ref + s_ref / wn^2   the attitude lag's inverse
-    a_sp  = vel_kp (v_sp - v) + vel_ki int(v_sp - v) + vel_kd (a_ref - dv/dt) + a_ff
+    d     = lowpass(dv/dt - (g + dv_z/dt) b3_xy / b3_z)       what pushes the vehicle besides its thrust
+    a_sp  = vel_kp (v_sp - v) + vel_ki int(v_sp - v) + vel_kd (a_ref - dv/dt) + a_ff - d
             horizontal norm <= (g + a_ref_z) tan(max_tilt); no integration while saturated outwards
     (X, Y, Z) = Rz(-yaw) (a_sp_x, a_sp_y, g + a_ref_z)    the thrust direction in the heading frame
     pitch = atan2(X, Z), roll = atan2(-Y, hypot(X, Z))     ZYX Euler angles of that direction
@@ -14,7 +15,13 @@ the derivation), horizontal only; z goes to the paper's altitude loop as it is:
 j_ref and s_ref, the reference's jerk and snap, are the backward differences of its
 acceleration from step to step: the reference message carries position, velocity and
 acceleration only (trajectory_msgs), and a smooth reference sampled at 500 Hz differences
-to well under a percent. ROS-free; position_node wires it to topics.
+to well under a percent.
+
+d is a disturbance observer (the idea of incremental nonlinear dynamic inversion, Smeur et
+al. 2018): the measured acceleration minus what the thrust along the measured body z axis b3
+explains, low-passed with ``observer_time_constant``. Wind and drag show up in it within that
+time constant, while the velocity integral alone takes seconds. ROS-free; position_node wires
+it to topics.
 """
 
 from __future__ import annotations
@@ -37,9 +44,10 @@ class PositionState:
     position: Vec3  # m, world (odom)
     velocity: Vec3  # m/s, world
     yaw: float  # rad
+    thrust_axis: Vec3 = (0.0, 0.0, 1.0)  # the body z axis in the world (R e3): where the thrust points
 
     def __post_init__(self) -> None:
-        values = (*self.position, *self.velocity, self.yaw)
+        values = (*self.position, *self.velocity, self.yaw, *self.thrust_axis)
         if not all(map(_isfinite, values)):
             raise ControllerError(f"PositionState must hold finite numbers, got {values}")
 
@@ -65,9 +73,10 @@ class PositionController:
 
     def reset(self) -> None:
         self.integral = [0.0, 0.0]  # m, the velocity error's integral
-        self._previous_velocity: tuple[float, float] | None = None
+        self._previous_velocity: tuple[float, float, float] | None = None
         self._previous_acceleration: tuple[float, float] | None = None
         self._previous_jerk: tuple[float, float] | None = None
+        self.disturbance = (0.0, 0.0)  # m/s^2, the observer's estimate
         # The last step's terms, for logs and tests.
         self.velocity_setpoint = (0.0, 0.0)  # m/s
         self.acceleration_setpoint = (0.0, 0.0)  # m/s^2, after the tilt limit
@@ -111,12 +120,21 @@ class PositionController:
         evx, evy = svx - vx, svy - vy
         dx = dy = 0.0
         previous_v = self._previous_velocity
-        if g.vel_kd > 0.0 and previous_v is not None and dt > 0.0:
-            dx, dy = rax - (vx - previous_v[0]) / dt, ray - (vy - previous_v[1]) / dt
-        self._previous_velocity = (vx, vy)
+        vz = state.velocity[2]
+        if previous_v is not None and dt > 0.0:
+            mx, my, mz = (vx - previous_v[0]) / dt, (vy - previous_v[1]) / dt, (vz - previous_v[2]) / dt
+            dx, dy = rax - mx, ray - my
+            if g.disturbance_observer:
+                bx, by, bz = state.thrust_axis
+                lift = (self.gravity + mz) / bz if bz > 0.1 else 0.0  # tipped over: no estimate
+                k = dt / (g.observer_time_constant + dt)
+                ox, oy = self.disturbance
+                self.disturbance = (ox + k * (mx - lift * bx - ox), oy + k * (my - lift * by - oy))
+        self._previous_velocity = (vx, vy, vz)
         ix, iy = self.integral
-        ax = g.vel_kp * evx + g.vel_ki * ix + g.vel_kd * dx + ffx
-        ay = g.vel_kp * evy + g.vel_ki * iy + g.vel_kd * dy + ffy
+        ox, oy = self.disturbance
+        ax = g.vel_kp * evx + g.vel_ki * ix + g.vel_kd * dx + ffx - ox
+        ay = g.vel_kp * evy + g.vel_ki * iy + g.vel_kd * dy + ffy - oy
         vertical = self.gravity + raz if g.acceleration_feedforward else self.gravity
         vertical = max(vertical, 0.1 * self.gravity)  # a thrust that points up, whatever the reference says
         limit = vertical * self._tan_tilt

@@ -31,6 +31,7 @@ _UNITS: dict[str, dict[str, float]] = {
     "max_tilt": {"deg": _DEG, "rad": 1.0},
 }
 _FEEDFORWARD_KEYS = ("velocity", "acceleration", "attitude_lag", "natural_frequency", "damping")
+_OBSERVER_KEYS = ("enabled", "time_constant")
 # The live parameters of position_node, by name: the gains a designer turns while flying.
 LIVE = ("kp", "vel_kp", "vel_ki", "vel_kd", "max_speed", "max_tilt")
 PARAMETER_NAMES = tuple(f"{SECTION}.{key}" for key in LIVE)
@@ -52,6 +53,8 @@ class PositionGains:
     attitude_lag_feedforward: bool = True
     lag_natural_frequency: float = 5.0  # rad/s of the attitude loops' lag
     lag_damping: float = 0.6
+    disturbance_observer: bool = True
+    observer_time_constant: float = 0.2  # s
     source: str = field(default="<memory>", compare=False)
 
     def __post_init__(self) -> None:
@@ -64,6 +67,8 @@ class PositionGains:
             raise ConfigError(f"{self.source}: position.vel_integral_limit must be > 0 m or null")
         if not self.lag_natural_frequency > 0.0 or not self.lag_damping > 0.0:
             raise ConfigError(f"{self.source}: feedforward.natural_frequency and damping must be > 0")
+        if not self.observer_time_constant > 0.0:
+            raise ConfigError(f"{self.source}: disturbance_observer.time_constant must be > 0 s")
 
     def with_values(self, **values: float) -> PositionGains:
         """A copy with some LIVE values changed (SI: max_tilt in rad), checked as at start-up."""
@@ -95,7 +100,7 @@ def load_position_gains(path: str | Path) -> PositionGains:
 
 
 def position_gains_from_mapping(data: Any, *, source: str = "<memory>") -> PositionGains:
-    check_mapping(data, (SECTION, "feedforward"), source)
+    check_mapping(data, (SECTION, "feedforward", "disturbance_observer"), source)
     section = data[SECTION]
     check_mapping(section, tuple(_UNITS), f"{source}: {SECTION}")
     values: dict[str, float | None] = {}
@@ -114,6 +119,13 @@ def position_gains_from_mapping(data: Any, *, source: str = "<memory>") -> Posit
         if not isinstance(ff[key], bool):
             raise ConfigError(f"{source}: feedforward.{key}: expected true or false, got {ff[key]!r}")
         flags[key] = ff[key]
+    observer = data["disturbance_observer"]
+    check_mapping(observer, _OBSERVER_KEYS, f"{source}: disturbance_observer")
+    if not isinstance(observer["enabled"], bool):
+        raise ConfigError(
+            f"{source}: disturbance_observer.enabled: expected true or false, got {observer['enabled']!r}"
+        )
+    tau = unit_value(observer["time_constant"], {"s": 1.0, "ms": 1e-3}, f"{source}: disturbance_observer.time_constant")
     wn = unit_value(ff["natural_frequency"], {"rad/s": 1.0}, f"{source}: feedforward.natural_frequency")
     damping = unit_value(ff["damping"], {"1": 1.0}, f"{source}: feedforward.damping")
     try:
@@ -124,6 +136,8 @@ def position_gains_from_mapping(data: Any, *, source: str = "<memory>") -> Posit
             attitude_lag_feedforward=flags["attitude_lag"],
             lag_natural_frequency=wn,
             lag_damping=damping,
+            disturbance_observer=observer["enabled"],
+            observer_time_constant=tau,
             source=source,
         )
     except ConfigError as exc:

@@ -28,7 +28,7 @@ from quad_msgs_bridge.rotations import euler_to_quaternion
 from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 from quad_msgs_bridge.vehicle import load_vehicle
 
-from .inputs import heading, position_state
+from .inputs import heading, position_state, thrust_axis
 from .position import PositionController, PositionState
 from .position_gains import LIVE, SECTION, check_gain, check_tilt, load_position_gains
 from .reference import ReferencePoint
@@ -152,7 +152,7 @@ class PositionNode(ComposableNode):
             velocity = tuple((a - b) / dt for a, b in zip(position, previous[1], strict=True))
         if previous is None or stamp_ns > previous[0]:
             self._previous_pose = (stamp_ns, position)
-        self._on_state(stamp_ns, PositionState(position, velocity, heading(orientation)))
+        self._on_state(stamp_ns, PositionState(position, velocity, heading(orientation), thrust_axis(orientation)))
 
     def _on_state(self, stamp_ns: int, state: PositionState | None) -> None:
         if stamp_ns == self.last_ns and self.last_msg is not None:

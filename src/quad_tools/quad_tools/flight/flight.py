@@ -482,6 +482,9 @@ def _tracking_lines(s: Summary) -> list[str]:
     lines.append(f"path {s.path_length_m:.2f} m flown, {s.reference_path_length_m:.2f} m of reference")
     for i, settled in enumerate(s.waypoint_settling_s or []):
         final = (s.waypoint_final_error_m or [])[i]
+        if i == 0:
+            lines.append(f"waypoint 0: the start, not scored (as in RotorS), final error {final * 100:.1f} cm")
+            continue
         shown = f"settled in {settled:.2f} s" if settled is not None else "did not settle"
         lines.append(
             f"waypoint {i}: {shown} (within {s.settling_radius_m:g} m for {s.settled_for_s:g} s), "

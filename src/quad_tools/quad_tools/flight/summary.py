@@ -87,7 +87,8 @@ class Summary:
     messages: dict[str, dict[str, int]]  # per topic: received, unique stamps, re-sends, regressions, first/last stamp
     command_latency: Latency | None = None
     # A mission's tracking (None without a reference): errors after tracking_from_s, path lengths, and
-    # each waypoint's settling time (RotorS's: within settling_radius_m for settled_for_s).
+    # each waypoint's settling time (RotorS's: within settling_radius_m for settled_for_s; the first, the
+    # start, is not scored: null), and how many of the others settled.
     tracking_from_s: float | None = None
     position_rms_error_m: float | None = None
     position_max_error_m: float | None = None
@@ -217,7 +218,7 @@ def _tracking(rec: Record, tracking: Tracking | None) -> dict[str, object]:
         "reference_path_length_m": f.reference_path_length,
         "settling_radius_m": tracking.settling_radius,
         "settled_for_s": tracking.settled_for,
-        "waypoints_settled": sum(w.settling_time is not None for w in f.waypoints) if f.waypoints else None,
+        "waypoints_settled": sum(w.settling_time is not None for w in f.waypoints[1:]) if f.waypoints else None,
         "waypoint_settling_s": [w.settling_time for w in f.waypoints] if f.waypoints else None,
         "waypoint_final_error_m": [w.final_error for w in f.waypoints] if f.waypoints else None,
     }

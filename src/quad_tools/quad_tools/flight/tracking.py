@@ -5,7 +5,8 @@ their stamps; no ROS here. The error is the distance between the vehicle and the
 point of the same stamp (the newest point at or before it). A waypoint's settling time is
 RotorS's (rotors_evaluation's waypoints_eval.py): from the waypoint's start to the first moment
 from which the vehicle stays within ``settling_radius`` of it for ``settled_for`` s, within the
-waypoint's own time; None when it never does.
+waypoint's own time; None when it never does. As there, the first waypoint is not scored: the
+flight starts at it (RotorS's, on the ground).
 """
 
 from __future__ import annotations
@@ -92,7 +93,11 @@ def tracking_figures(
         here = np.linalg.norm(position[window] - row[:3], axis=1)
         if not here.size:
             continue  # a waypoint shorter than a step of the odometry
-        settled = settling_time(odom_t[window], here, radius=tracking.settling_radius, settled_for=tracking.settled_for)
+        settled = (
+            None
+            if i == 0
+            else settling_time(odom_t[window], here, radius=tracking.settling_radius, settled_for=tracking.settled_for)
+        )
         where = (float(row[0]), float(row[1]), float(row[2]))
         waypoints.append(WaypointSettling(i, start, end, where, settled, float(here[-1])))
     return TrackingFigures(
