@@ -83,39 +83,45 @@ def load_mission(
 def check_feasible(
     reference: Reference, *, duration: float, vehicle: VehicleParams, gains: PositionGains, where: str
 ) -> None:
-    """ConfigError naming ``where`` and the first time the reference asks the impossible."""
+    """ConfigError naming ``where`` when the reference asks the impossible: the first limit broken,
+    with the worst it asks of that limit and when."""
     g = vehicle.gravity
-    tan_tilt = math.tan(gains.max_tilt)
     max_accel = THRUST_MARGIN * len(vehicle.rotors) * vehicle.max_thrust / vehicle.mass
+    worst: dict[str, tuple[float, float]] = {}  # limit -> (worst value, its time)
+
+    def note(limit: str, value: float, t: float) -> None:
+        if limit not in worst or value > worst[limit][0]:
+            worst[limit] = (value, t)
+
     for t, point in samples(reference, period=CHECK_PERIOD, until=duration):
         x, y, z = point.position
         vx, vy, _ = point.velocity
         ax, ay, az = point.acceleration
         if not all(map(math.isfinite, (x, y, z, vx, vy, ax, ay, az, point.yaw))):
             raise ConfigError(f"{where}: the reference is not a finite number at t = {t:.2f} s")
-        if z < 0.0:
-            raise ConfigError(f"{where}: at t = {t:.2f} s the reference is below the ground (z = {z:.3f} m)")
-        speed = math.hypot(vx, vy)
-        if speed > gains.max_speed:
-            raise ConfigError(
-                f"{where}: at t = {t:.2f} s the reference moves at {speed:.2f} m/s, above the position loop's "
-                f"max_speed {gains.max_speed:g} m/s"
-            )
+        note("depth", -z, t)
+        note("speed", math.hypot(vx, vy), t)
         vertical = g + az
-        if vertical <= 0.0:
-            raise ConfigError(
-                f"{where}: at t = {t:.2f} s the reference falls faster than gravity (a_z = {az:.2f} m/s^2)"
-            )
-        horizontal = math.hypot(ax, ay)
-        if horizontal > vertical * tan_tilt:
-            tilt = math.degrees(math.atan2(horizontal, vertical))
-            raise ConfigError(
-                f"{where}: at t = {t:.2f} s the reference needs {tilt:.1f} deg of tilt "
-                f"({horizontal:.2f} m/s^2 sideways), above the position loop's max_tilt "
-                f"{math.degrees(gains.max_tilt):g} deg"
-            )
-        if math.hypot(horizontal, vertical) > max_accel:
-            raise ConfigError(
-                f"{where}: at t = {t:.2f} s the reference needs {math.hypot(horizontal, vertical):.1f} m/s^2 of "
-                f"thrust, above {THRUST_MARGIN:.0%} of what the rotors give ({max_accel / THRUST_MARGIN:.1f} m/s^2)"
-            )
+        note("fall", -vertical, t)
+        note("tilt", math.degrees(math.atan2(math.hypot(ax, ay), max(vertical, 1e-9))), t)
+        note("thrust", math.hypot(ax, ay, vertical), t)
+    checks = (
+        ("depth", 0.0, "goes {v:.3f} m below the ground (z = 0)"),
+        ("fall", 0.0, "falls faster than gravity, by {v:.2f} m/s^2"),
+        ("speed", gains.max_speed, "moves at up to {v:.2f} m/s, above the position loop's max_speed {lim:g} m/s"),
+        (
+            "tilt",
+            math.degrees(gains.max_tilt),
+            "needs up to {v:.1f} deg of tilt, above the position loop's max_tilt {lim:g} deg",
+        ),
+        (
+            "thrust",
+            max_accel,
+            "needs up to {v:.1f} m/s^2 of thrust, above " + f"{THRUST_MARGIN:.0%}" + " of what the rotors give "
+            "({lim:.1f} m/s^2)",
+        ),
+    )
+    for limit, bound, text in checks:
+        value, t = worst[limit]
+        if value > bound:
+            raise ConfigError(f"{where}: the reference {text.format(v=value, lim=bound)} (at t = {t:.2f} s)")

@@ -88,9 +88,7 @@ def mission_from_args(args: argparse.Namespace) -> Mission | None:
     if files:
         missions = [load_mission(scenario=scenario_path, waypoints=f, smooth_speed=args.smooth) for f in files]
     else:
-        if scenario_path is None:
-            return None
-        first = load_scenario(scenario_path)
+        first = load_scenario(scenario_path or resolve("scenarios", "paper"))
         if not first.is_mission:
             if args.position_gains:
                 raise CliError(f"--position-gains: {first.name!r} flies setpoints, not a trajectory")
