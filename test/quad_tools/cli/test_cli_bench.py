@@ -59,6 +59,7 @@ def split(physics: float, wait: float, nodes: dict[str, float]) -> dict[str, Any
 def fake_run(scale: float) -> dict[str, Any]:
     """One repeat: a machine `scale` times slower than the first, the same ratios."""
     nodes = {"/filter_node": 20.0, "/pid_node": 40.0, "/setpoint_node": 10.0, "/quadsim_monitor": 15.0}
+    mission = {"/filter_node": 25.0, "/pid_node": 40.0, "/position_node": 30.0, "/trajectory_node": 15.0}
     graph = {
         m: {
             "us_per_step": us * scale,
@@ -66,7 +67,7 @@ def fake_run(scale: float) -> dict[str, Any]:
             "startup_time": 0.2,
             "peak_memory_mb": 170,
         }
-        for m, us in zip(bench.MODES, (400.0, 250.0, 1500.0, 1600.0, 1500.0), strict=True)
+        for m, us in zip(bench.MODES, (400.0, 250.0, 1500.0, 1600.0, 1500.0, 300.0), strict=True)
     }
     return {
         "physics_step_us": {"1": 80.0 * scale, "4": 300.0 * scale, "16": 1000.0 * scale},
@@ -76,6 +77,7 @@ def fake_run(scale: float) -> dict[str, Any]:
         "split_us": {
             bench.DEFAULT_OFF: split(80.0 * scale, 120.0, {k: v * scale for k, v in nodes.items()}),
             bench.ISOLATED_ON: {"physics": 100.0, "publish": 900.0, "wait": 500.0, "steps": 3000},
+            bench.MISSION: split(80.0 * scale, 200.0, {k: v * scale for k, v in mission.items()}),
         },
     }
 
@@ -94,6 +96,10 @@ def test_targets_are_ratios_within_each_repeat() -> None:
     controller = found["the controller side"]
     assert controller.ratio is not None and controller.ratio.median == pytest.approx(70 / 80)
     assert controller.absolute == "158 us / 180 us"  # medians of the day, beside the ratio
+    # A mission's controller side counts the position loop and its reference too.
+    mission = found["the controller side of a mission"]
+    assert mission.ratio is not None and mission.ratio.median == pytest.approx(110 / 80)
+    assert mission.met is False
 
 
 def test_the_split_groups_every_vehicle_s_nodes_by_role() -> None:

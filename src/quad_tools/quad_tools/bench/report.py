@@ -45,6 +45,9 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
         "",
         f"## The paper's test over the ROS 2 graph, lockstep, {report['duration']:g} s of sim time",
         "",
+        "The last row flies the first seconds of the circle instead: a mission, with the position loop "
+        "(trajectory_node, position_node) on top of the paper's loops.",
+        "",
         "| layout | us per control step | real-time factor | start-up, s | peak memory, MB |",
         "|---|---|---|---|---|",
     ]

@@ -31,8 +31,11 @@ MODES: dict[str, tuple[str, ...]] = {
     "composed over DDS, recorder on": ("--no-intra-process",),
     "isolated, recorder on": ("--isolated",),
     "isolated, recorder off": ("--isolated", "--no-record"),
+    # A mission: the position loop (trajectory_node, position_node) on top, the filter compensating.
+    "the circle (a mission), composed, recorder off": ("--scenario", "circle", "--no-record"),
 }
 DEFAULT_ON, DEFAULT_OFF = "composed (default), recorder on", "composed (default), recorder off"
+MISSION = "the circle (a mission), composed, recorder off"
 ISOLATED_ON, ISOLATED_OFF = "isolated, recorder on", "isolated, recorder off"
 
 # The replica of the message pattern with empty callbacks (quad_tools.bench.replica), per layout.
@@ -46,8 +49,9 @@ REPLICAS: dict[str, dict[str, bool]] = {
 # Many vehicles in the default layout, recorder on, as a user flies them.
 SWARM_SIZES = (1, 4, 16)
 
-# The nodes whose callbacks are "the controller side" (filter, PID, setpoint, their message handling).
-CONTROLLER_NODES = ("filter_node", "pid_node", "setpoint_node")
+# The nodes whose callbacks are "the controller side" (filter, PID, setpoint or the position loop and
+# its reference, their message handling).
+CONTROLLER_NODES = ("filter_node", "pid_node", "setpoint_node", "position_node", "trajectory_node")
 
 PEERS = (
     "gym-pybullet-drones: about 16x real time for one drone (240 Hz physics, 48 Hz control, no ROS)",
@@ -329,6 +333,9 @@ def targets(runs: list[dict[str, Any]], core: Any) -> list[Any]:
     def controller(r: dict[str, Any]) -> float | None:
         return controller_side_us(r["split_us"].get(DEFAULT_OFF))
 
+    def mission_controller(r: dict[str, Any]) -> float | None:
+        return controller_side_us(r["split_us"].get(MISSION))
+
     def beside(num: Callable[[dict[str, Any]], float | None], den: Callable[[dict[str, Any]], float | None]) -> str:
         a, b = median(num), median(den)
         return "-" if a is None or b is None else f"{a:.0f} us / {b:.0f} us"
@@ -378,6 +385,15 @@ def targets(runs: list[dict[str, Any]], core: Any) -> list[Any]:
             1.0,
             "filter, PID and setpoint callbacks per step (default layout, recorder off) / one physics step",
             beside(controller, physics(1)),
+        ),
+        core.Target(
+            "the controller side of a mission",
+            ratio(mission_controller, physics(1)),
+            1.0,
+            "filter, PID, position loop and reference callbacks per step (the circle, default layout, "
+            "recorder off) / one physics step",
+            beside(mission_controller, physics(1)),
+            "see the per-step split of the circle",
         ),
     ]
 
