@@ -104,12 +104,24 @@ class PeriodicCurve:
         return self.period + 0.5 * self.ramp
 
     def derivatives(self, t: float, order: int = 2) -> Derivatives:
-        return _chain(self.shape, phase(min(t, self.duration), self.rate, self.ramp), order)
+        if t >= self.duration:  # held where it stopped, as ``at`` holds it
+            return [_chain(self.shape, phase(self.duration, self.rate, self.ramp), 0)[0]] + [_ZERO] * order
+        return _chain(self.shape, phase(t, self.rate, self.ramp), order)
 
     def at(self, t: float) -> ReferencePoint:
         if t >= self.duration:  # the reference stops where it is and holds
             return ReferencePoint(self.derivatives(self.duration, 0)[0], _ZERO, _ZERO, self.yaw)
-        return _point(self.derivatives(t), self.yaw)
+        # derivatives(t, 2) written out: the trajectory node asks for it on every step.
+        theta, d1, d2, _, _ = phase(t, self.rate, self.ramp)
+        shape = self.shape
+        f1, f2 = shape(theta, 1), shape(theta, 2)
+        d11 = d1 * d1
+        return ReferencePoint(
+            shape(theta, 0),
+            (d1 * f1[0], d1 * f1[1], d1 * f1[2]),
+            (d11 * f2[0] + d2 * f1[0], d11 * f2[1] + d2 * f1[1], d11 * f2[2] + d2 * f1[2]),
+            self.yaw,
+        )
 
     def held_over(self, t: float) -> tuple[float, float]:
         return (self.duration, math.inf) if t >= self.duration else (t, t)

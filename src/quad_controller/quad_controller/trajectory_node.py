@@ -77,7 +77,9 @@ class TrajectoryNode(ComposableNode):
         point = self._point
         if point is None or not self._held[0] <= t < self._held[1]:
             # Waypoints hold each point for many steps: evaluated again only when it changes.
-            point = self.reference.at(max(t, 0.0)).shifted(self.offset)
+            point = self.reference.at(max(t, 0.0))
+            if self.offset != (0.0, 0.0, 0.0):
+                point = point.shifted(self.offset)
             self._point = point
             self._held = self.reference.held_over(t)
         self.pub.publish(
