@@ -9,7 +9,7 @@ import pytest
 
 from quad_tools.campaign.tune_spec import FIGURES, Bound, tune_from_mapping
 from quad_tools.campaign.tuner import table_two
-from quad_tools.cli.sweep import fly_option_names
+from quad_tools.cli.sweep import check_flight, fly_option_names
 from quad_tools.errors import CliError
 
 FLY = fly_option_names()
@@ -63,6 +63,12 @@ def test_a_figure_a_flight_could_not_measure_counts_as_the_worst() -> None:
         ({"grid": {"roll.kp": [1]}}, r"unknown key 'grid'"),
         ({"search": {}}, r"search: expected gain names with ranges"),
         ({"search": {"roll.kx": {"low": 1, "high": 2}}}, r"search: unknown gain 'roll.kx'"),
+        (
+            {"search": {"position.x": {"low": 1, "high": 2}}},
+            r"search: unknown gain 'position.x' \(the pid_node's: .*"
+            r"; the position_node's: position.kp, .*, position.max_tilt\)$",
+        ),
+        ({"fly": {"position_gains": "x"}}, r"fly: position_gains: not in a sweep"),
         ({"search": {"roll.kp": {"low": 5, "high": 5}}}, r"search: roll.kp: expected 0 <= low < high"),
         ({"search": {"roll.kp": {"low": -1, "high": 5}}}, r"search: roll.kp: expected 0 <= low < high"),
         ({"search": {"roll.kp": {"low": 0, "high": 5, "log": True}}}, r"search: roll.kp: log: .* low > 0 when true"),
@@ -88,3 +94,18 @@ def test_the_figures_are_the_summarys_scalars() -> None:
 
 def test_table_two_is_the_papers_gains() -> None:
     assert table_two(["roll.kp", "roll.kd", "altitude.kp"]) == {"roll.kp": 25.0, "roll.kd": 6.0, "altitude.kp": 16.0}
+
+
+def test_the_search_takes_the_position_gains_and_their_baseline_is_position_yaml() -> None:
+    t = tune(
+        scenario="circle", search={"position.kp": {"low": 0.5, "high": 2}, "position.max_tilt": {"low": 15, "high": 30}}
+    )
+    assert list(t.search) == ["position.kp", "position.max_tilt"]
+    assert table_two(list(t.search)) == {"position.kp": 0.95, "position.max_tilt": 25.0}  # the file's deg
+    assert {"position_rms_error_m", "position_max_error_m", "path_length_m", "waypoints_settled"} <= set(FIGURES)
+
+
+def test_a_position_range_is_checked_at_both_ends_before_any_trial() -> None:
+    t = tune(scenario="circle", search={"position.max_tilt": {"low": 0, "high": 30}})
+    with pytest.raises(CliError, match=r"^t\.yaml: search: position.max_tilt must be in \(0, 90\) deg, got 0 deg"):
+        check_flight(t.base, gains={n: [r.low, r.high] for n, r in t.search.items()}, key="search")

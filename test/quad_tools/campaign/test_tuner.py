@@ -10,9 +10,11 @@ import optuna
 import pytest
 from optuna.distributions import FloatDistribution
 
+from quad_controller.gains import load_gains
+from quad_controller.position_gains import load_position_gains
 from quad_tools.campaign.runner import RESULTS, write_results
 from quad_tools.campaign.tune_spec import tune_from_mapping
-from quad_tools.campaign.tuner import TRIAL_COLUMNS, TRIALS, restore, run_tune
+from quad_tools.campaign.tuner import BEST, BEST_POSITION, TRIAL_COLUMNS, TRIALS, restore, run_tune
 from quad_tools.cli.sweep import fly_option_names
 from quad_tools.errors import CliError
 
@@ -91,3 +93,24 @@ def test_a_finished_run_resumed_flies_nothing(tmp_path: Path) -> None:
     assert lines == [f"every one of the 2 trials is in {tmp_path / TRIALS} already"]
     assert (best.trial, best.objective, best.baseline) == (0, 5.5, 5.5)  # trial 1 overshoots
     assert (tmp_path / "best_gains.yaml").exists()
+
+
+def test_a_position_search_also_writes_best_position_gains(tmp_path: Path) -> None:
+    tune = tune_from_mapping(
+        {"scenario": "circle", "search": {"position.kp": {"low": 0.5, "high": 2}, "roll.kp": {"low": 10, "high": 60}},
+         "objective": "position_rms_error_m"},
+        source="t.yaml", fly_options=fly_option_names(),
+    )  # fmt: skip
+    trials = [
+        {"index": 0, "trial": 0, "position.kp": 0.95, "roll.kp": 25.0, "objective": 5.0, "feasible": True,
+         "baseline": True},
+        {"index": 1, "trial": 1, "position.kp": 0.8, "roll.kp": 40.0, "objective": 4.0, "feasible": True,
+         "baseline": False},
+    ]  # fmt: skip
+    write_results(tmp_path / TRIALS, trials, ["position.kp", "roll.kp"], first=TRIAL_COLUMNS)
+    flights = [{"flight": f"f{i}", "index": i, "status": "ok", "position_rms_error_m": e} for i, e in [(0, 5), (1, 4)]]
+    write_results(tmp_path / RESULTS, flights, ["position.kp", "roll.kp"])
+    best = run_tune(tune, out=tmp_path, trials=2, workers=1, resume=True, say=lambda line: None)
+    assert (best.trial, best.gains) == (1, {"position.kp": 0.8, "roll.kp": 40.0})
+    assert load_gains(tmp_path / BEST).roll.kp == 40.0
+    assert load_position_gains(tmp_path / BEST_POSITION).kp == 0.8  # fly --position-gains flies it again

@@ -1,4 +1,4 @@
-"""One flight of a campaign, where a worker runs it: its gains file, a domain of its own, its row.
+"""One flight of a campaign, where a worker runs it: its gains file(s), a domain of its own, its row.
 
 The flight is ``quadsim fly`` in this process (composed, lockstep), so a worker that flies
 many pays the imports once. A flight that crashes, flips or times out is a row with its
@@ -18,10 +18,13 @@ from typing import Any
 from quad_tools.errors import CliError
 
 from .domains import held_domain
-from .gains import write_gains
+from .gains import write_gains, write_position_gains
 from .spec import Point, Sweep
 
 ATTEMPTS = "attempts"  # a file in the flight's directory: one line per start, so retries are counted
+GAINS = "gains.yaml"  # the pid_node's gains of the flight (pid.yaml's form)
+POSITION_GAINS = "position_gains.yaml"  # the position_node's, when the point sets any (position.yaml's form)
+FLATTENED = ("roll_segments", "waypoint_settling_s", "waypoint_final_error_m")  # lists in summary.json, a column each
 
 
 def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
@@ -38,11 +41,10 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
     # A worker killed mid-flight leaves what it had written: this attempt starts clean.
     shutil.rmtree(here / "bag", ignore_errors=True)
     (here / "summary.json").unlink(missing_ok=True)
-    gains = here / "gains.yaml"
-    write_gains(gains, point.gains)
+    argv = [*sweep.fly_argv(point), *gains_argv(point, here), "--out", str(here)]
     parser = argparse.ArgumentParser(prog="quadsim fly")
     add_arguments(parser)
-    args = parser.parse_args([*sweep.fly_argv(point), "--gains", str(gains), "--out", str(here)])
+    args = parser.parse_args(argv)
     start = time.monotonic()
     with held_domain() as domain:
         os.environ["ROS_DOMAIN_ID"] = str(domain)
@@ -56,15 +58,42 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
     return row | summary_figures(here / "summary.json")
 
 
+def gains_argv(point: Point, here: Path) -> list[str]:
+    """Write the point's gains file(s) into ``here``; the fly arguments that fly them.
+
+    The pid_node's file is always written (Table II when the point sets none of its gains); the
+    position_node's only when the point sets one of its gains, so a flight on setpoints is as before.
+    """
+    write_gains(here / GAINS, point.pid_gains)
+    argv = ["--gains", str(here / GAINS)]
+    if point.position_gains:
+        write_position_gains(here / POSITION_GAINS, point.position_gains)
+        argv += ["--position-gains", str(here / POSITION_GAINS)]
+    return argv
+
+
 def summary_figures(path: Path) -> dict[str, Any]:
-    """The scalar figures of a flight's summary.json under their names, and each roll peak."""
+    """The scalar figures of a flight's summary.json under their names, each roll peak and each waypoint.
+
+    The waypoints are numbered as fly prints them: waypoint 0 is the start (its settling time
+    null, not scored), 1 the first waypoint flown to. A mission (a flight with tracking figures)
+    has no roll peaks.
+    """
     try:
         summary = json.loads(path.read_text())
     except (OSError, ValueError):
         return {"status": "no_summary"}
-    row = {k: v for k, v in summary.items() if isinstance(v, (int, float, str, bool)) or v is None}
-    for i, segment in enumerate(summary.get("roll_segments") or [], start=1):
+    scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float, str, bool)) or v is None}
+    row = {k: v for k, v in scalars.items() if k not in FLATTENED}  # a list that is null has no column
+    # A mission's roll setpoint is the position loop's, a new "segment" every step (5000 in 10 s):
+    # its roll peaks are no figure, and would be as many columns. A mission is scored by its tracking.
+    mission = summary.get("tracking_from_s") is not None
+    for i, segment in enumerate([] if mission else summary.get("roll_segments") or [], start=1):
         row[f"roll_peak_{i}_deg"] = segment.get("peak_deg")
+    for i, settling in enumerate(summary.get("waypoint_settling_s") or []):
+        row[f"waypoint_{i}_settling_s"] = settling
+    for i, error in enumerate(summary.get("waypoint_final_error_m") or []):
+        row[f"waypoint_{i}_final_error_m"] = error
     return row
 
 

@@ -5,7 +5,7 @@
     fly: {sensors: adis16448, aero: none}   # optional: fly options by their long names
     grid:                    # the cartesian product of every list
       roll.kp: [20, 25, 30]  # controller gains by the pid_node parameter names
-      roll.kd: [4, 6]
+      roll.kd: [4, 6]        # (and position.kp ... by the position_node's, for a mission)
     seeds: [0, 1, 2]         # optional; each point flies once per seed
     record: false            # optional; true keeps each flight's bag
 
@@ -24,16 +24,21 @@ from typing import Any
 
 import yaml
 
+from quad_controller.position_gains import PARAMETER_NAMES as POSITION_NAMES
 from quad_tools.errors import CliError
 
 AXES = ("altitude", "roll", "pitch", "yaw")
 TERMS = ("kp", "ki", "kd")
 GAIN_NAMES = tuple(f"{axis}.{term}" for axis in AXES for term in TERMS)
+# What a grid or a search space may set: the pid_node's gains (pid.yaml) and the position_node's
+# live gains (position.yaml, in that file's units: max_tilt in deg), position.kp ...
+CAMPAIGN_NAMES = GAIN_NAMES + POSITION_NAMES
 TOP_KEYS = ("scenario", "duration", "fly", "grid", "seeds", "record")
 # fly options a sweep sets for itself (and so refuses in fly:), with the reason.
 OWN_OPTIONS = {
     "out": "each flight's directory is the sweep's",
     "gains": "the grid sets the gains",
+    "position_gains": "the grid sets the gains, position.* included",
     "seed": "use seeds:",
     "scenario": "use scenario: at the top",
     "duration": "use duration: at the top",
@@ -54,6 +59,16 @@ class Point:
     index: int
     gains: Mapping[str, float]
     seed: int
+
+    @property
+    def pid_gains(self) -> dict[str, float]:
+        """The gains of the pid_node's file (pid.yaml's form)."""
+        return {k: v for k, v in self.gains.items() if k not in POSITION_NAMES}
+
+    @property
+    def position_gains(self) -> dict[str, float]:
+        """The gains of the position_node's file (position.yaml's form); none: that file as it is."""
+        return {k: v for k, v in self.gains.items() if k in POSITION_NAMES}
 
     @property
     def name(self) -> str:
@@ -150,8 +165,8 @@ def _grid(grid: Any, source: str) -> dict[str, list[float]]:
         raise CliError(f"{source}: grid: expected gain names with lists of values, e.g. roll.kp: [20, 25, 30]")
     out: dict[str, list[float]] = {}
     for name, values in grid.items():
-        if name not in GAIN_NAMES:
-            raise CliError(f"{source}: grid: unknown gain {name!r} (the pid_node's: {', '.join(GAIN_NAMES)})")
+        if name not in CAMPAIGN_NAMES:
+            raise CliError(f"{source}: grid: unknown gain {name!r} ({allowed_gains()})")
         if not isinstance(values, list) or not values:
             raise CliError(f"{source}: grid: {name}: expected a non-empty list of values, got {values!r}")
         for v in values:
@@ -161,6 +176,11 @@ def _grid(grid: Any, source: str) -> dict[str, list[float]]:
             raise CliError(f"{source}: grid: {name}: a value appears twice in {values!r}")
         out[str(name)] = [float(v) for v in values]
     return out
+
+
+def allowed_gains() -> str:
+    """The names a grid or a search space may set, for an error message."""
+    return f"the pid_node's: {', '.join(GAIN_NAMES)}; the position_node's: {', '.join(POSITION_NAMES)}"
 
 
 def _seeds(seeds: Any, source: str) -> list[int]:

@@ -2,7 +2,7 @@
 
     scenario: paper
     duration: 3
-    search:                              # gains by the pid_node names, each a range
+    search:                              # gains by the pid_node (or position_node) names, each a range
       roll.kp: {low: 10, high: 60}
       roll.kd: {low: 1, high: 15, log: true}
     objective: roll_rms_error_deg        # a summary figure to minimise, or {figure: weight, ...}
@@ -24,12 +24,14 @@ from typing import Any
 from quad_tools.errors import CliError
 from quad_tools.flight.summary import Summary
 
-from .spec import GAIN_NAMES, Sweep, check_top_keys, read_spec, sweep_from_mapping
+from .spec import CAMPAIGN_NAMES, Sweep, allowed_gains, check_top_keys, read_spec, sweep_from_mapping
 
 TUNE_KEYS = ("scenario", "duration", "fly", "search", "objective", "constraints", "seeds", "record")
 # What an objective or a constraint may name: the scalar figures of a flight's summary.
 FIGURES = tuple(
-    f.name for f in fields(Summary) if f.type in ("float", "int", "float | None") and f.name != "wall_time"
+    f.name
+    for f in fields(Summary)
+    if f.type in ("float", "int", "float | None", "int | None") and f.name != "wall_time"
 ) + tuple(f"roll_peak_{i}_deg" for i in range(1, 5))
 
 
@@ -111,8 +113,8 @@ def _search(search: Any, source: str) -> dict[str, Range]:
         raise CliError(f"{source}: search: expected gain names with ranges, e.g. roll.kp: {{low: 10, high: 60}}")
     out = {}
     for name, spec in search.items():
-        if name not in GAIN_NAMES:
-            raise CliError(f"{source}: search: unknown gain {name!r} (the pid_node's: {', '.join(GAIN_NAMES)})")
+        if name not in CAMPAIGN_NAMES:
+            raise CliError(f"{source}: search: unknown gain {name!r} ({allowed_gains()})")
         if not isinstance(spec, Mapping) or set(spec) - {"low", "high", "log"} or not {"low", "high"} <= set(spec):
             raise CliError(f"{source}: search: {name}: expected {{low: L, high: H}} and optionally log: true")
         low, high, log = spec["low"], spec["high"], spec.get("log", False)

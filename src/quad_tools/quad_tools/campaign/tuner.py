@@ -4,8 +4,9 @@ Optuna's ask/tell over Ray tasks rather than Ray Tune: a trial is then exactly a
 flight (the same function, the same isolation, the same row), Ray does the scheduling and
 the retries, and Optuna only samples. Trials are asked in batches of ``workers`` and told in
 the order they were asked, so a sampler seed gives the same trials however the flights of
-a batch finish. Table II's gains are the first trial when the search space holds them, so
-trials.csv always says how much better the result is than the paper's gains.
+a batch finish. Table II's gains (and position.yaml's, for position.* names) are the first
+trial when the search space holds them, so trials.csv always says how much better the result
+is than the paper's gains.
 """
 
 from __future__ import annotations
@@ -17,19 +18,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quad_controller.gains import default_gains_path, load_gains
+from quad_controller.gains import default_gains_path
+from quad_controller.position_gains import default_position_gains_path
 from quad_tools.errors import CliError
 
 from .flights import fly_point
-from .gains import write_gains
+from .gains import file_values, write_gains, write_position_gains
 from .progress import Progress, end_line, terminal_say
 from .runner import RESULTS, RETRIES, read_results, start_ray, write_results
-from .spec import Point
+from .spec import POSITION_NAMES, Point
 from .tune_spec import Tune
 
 TRIALS = "trials.csv"
 TRIAL_COLUMNS = ("index", "trial", "objective", "feasible", "baseline", "statuses")
 BEST = "best_gains.yaml"
+BEST_POSITION = "best_position_gains.yaml"  # written when the search space has position.* names
 
 
 @dataclass(frozen=True)
@@ -41,9 +44,13 @@ class Best:
 
 
 def table_two(names: list[str]) -> dict[str, float]:
-    """Table II's value of each gain (config/controller/pid.yaml)."""
-    gains = load_gains(default_gains_path())
-    return {name: float(getattr(getattr(gains, name.split(".")[0]), name.split(".")[1])) for name in names}
+    """Table II's value of each gain (config/controller/pid.yaml), position.yaml's of each position.* name.
+
+    The values are the files' own, in their units (position.max_tilt in deg), as a search space has them.
+    """
+    pid = file_values([n for n in names if n not in POSITION_NAMES], base=default_gains_path())
+    position = file_values([n for n in names if n in POSITION_NAMES], base=default_position_gains_path())
+    return {name: (pid | position)[name] for name in names}
 
 
 def run_tune(
@@ -58,7 +65,8 @@ def run_tune(
     say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
     progress: Callable[[str], None] = terminal_say,
 ) -> Best:
-    """Fly ``trials`` trials into ``out``; write trials.csv, results.csv and best_gains.yaml; the best."""
+    """Fly ``trials`` trials into ``out``; write trials.csv, results.csv and best_gains.yaml (and
+    best_position_gains.yaml for position.* names); the best."""
     import optuna
     from optuna.distributions import BaseDistribution, FloatDistribution
 
@@ -119,7 +127,10 @@ def _best(tune: Tune, rows: list[dict[str, Any]], out: Path) -> Best:
         raise CliError(f"no trial met the constraints and flew ok: see {out / TRIALS}")
     winner = min(feasible, key=lambda r: (r["objective"], r["trial"]))
     gains = {name: float(winner[name]) for name in tune.search}
-    write_gains(out / BEST, gains)
+    point = Point(int(winner["trial"]), gains, 0)
+    write_gains(out / BEST, point.pid_gains)
+    if point.position_gains:
+        write_position_gains(out / BEST_POSITION, point.position_gains)
     base = rows[0]["objective"] if rows[0]["baseline"] else None
     return Best(int(winner["trial"]), gains, float(winner["objective"]), base)
 

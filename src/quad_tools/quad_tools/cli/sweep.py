@@ -6,6 +6,8 @@ import argparse
 import contextlib
 import io
 import os
+import tempfile
+from collections.abc import Mapping, Sequence
 from datetime import datetime
 from pathlib import Path
 
@@ -13,9 +15,12 @@ from quad_controller.scenario import load_scenario
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_sim.physics.scenery import load_scenery
+from quad_tools.campaign.flights import POSITION_GAINS
+from quad_tools.campaign.gains import write_position_gains
 from quad_tools.campaign.runner import RESULTS, run_sweep
-from quad_tools.campaign.spec import Sweep, load_sweep
+from quad_tools.campaign.spec import POSITION_NAMES, Sweep, load_sweep
 from quad_tools.errors import CliError
+from quad_tools.flight import missions
 from quad_tools.flight.options import add_arguments as add_fly_arguments
 
 HELP = "fly a grid of controller gains and seeds over the node graph on Ray; results.csv, one row per flight"
@@ -43,8 +48,11 @@ def fly_option_names() -> list[str]:
     return [a.dest for a in parser._actions if a.option_strings and a.dest != "help"]
 
 
-def check_flight(sweep: Sweep) -> None:
-    """Everything a flight will need, checked once before any starts: options, scenario, files."""
+def check_flight(sweep: Sweep, *, gains: Mapping[str, Sequence[float]] | None = None, key: str = "grid") -> None:
+    """Everything a flight will need, checked once before any starts: options, scenario, files.
+
+    ``gains`` are the values the flights will take (default: the grid's), under the SPEC's ``key``.
+    """
     parser = argparse.ArgumentParser(prog="quadsim fly", add_help=False)
     add_fly_arguments(parser)
     first = sweep.points()[0]
@@ -55,12 +63,42 @@ def check_flight(sweep: Sweep) -> None:
     except SystemExit:
         raise CliError(f"{sweep.source}: fly: {err.getvalue().strip().splitlines()[-1]}") from None
     try:
-        load_scenario(resolve("scenarios", args.scenario))
+        scenario = load_scenario(resolve("scenarios", args.scenario))
         resolve("sensors", args.sensors)
         resolve("aero", args.aero)
         load_scenery(resolve("worlds", args.world))
     except ConfigError as exc:
         raise CliError(f"{sweep.source}: {exc}") from None
+    values = sweep.grid if gains is None else gains
+    position = {name: list(v) for name, v in values.items() if name in POSITION_NAMES}
+    if position:
+        if not scenario.is_mission and not args.waypoints:
+            raise CliError(
+                f"{sweep.source}: {key}: {next(iter(position))}: the position loop flies a mission, and "
+                f"{args.scenario!r} flies setpoints (fly a trajectory such as circle, or fly: {{waypoints: FILE}})"
+            )
+        _check_position_gains(sweep.source, key, args, position)
+
+
+def _check_position_gains(source: str, key: str, args: argparse.Namespace, values: dict[str, list[float]]) -> None:
+    """Each position.* value one the loader takes, and the mission flyable with the least max_speed and max_tilt."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / POSITION_GAINS
+        for name, some in values.items():
+            for value in some:
+                try:
+                    write_position_gains(path, {name: value})
+                except CliError as exc:
+                    raise CliError(f"{source}: {key}: {str(exc).removeprefix(f'{path}: ')}") from None
+        # The reference must stay within the position loop's limits: the lowest of each is the test.
+        least = {n: min(v) for n, v in values.items() if n in ("position.max_speed", "position.max_tilt")}
+        write_position_gains(path, least)
+        args.position_gains = str(path)
+        try:
+            missions.mission_from_args(args)
+        except (CliError, ConfigError) as exc:
+            which = ", ".join(f"{n} {v:g}" for n, v in least.items())
+            raise CliError(f"{source}: {key}: {which + ': ' if which else ''}{exc}") from None
 
 
 def main(args: argparse.Namespace) -> int:

@@ -6,8 +6,9 @@ import argparse
 from datetime import datetime
 from pathlib import Path
 
+from quad_tools.campaign.spec import POSITION_NAMES
 from quad_tools.campaign.tune_spec import load_tune
-from quad_tools.campaign.tuner import BEST, TRIALS, run_tune
+from quad_tools.campaign.tuner import BEST, BEST_POSITION, TRIALS, run_tune
 from quad_tools.errors import CliError
 
 from .sweep import add_ray_arguments, check_flight, fly_option_names
@@ -29,14 +30,17 @@ def main(args: argparse.Namespace) -> int:
     if args.trials < 1 or args.workers < 1:
         raise CliError(f"--trials and --workers must be >= 1, got {args.trials} and {args.workers}")
     tune = load_tune(args.spec, fly_options=fly_option_names())
-    check_flight(tune.base)
+    check_flight(tune.base, gains={n: [r.low, r.high] for n, r in tune.search.items()}, key="search")
     out = args.out or Path("runs") / f"tune-{datetime.now():%Y%m%d-%H%M%S}"
     best = run_tune(
         tune, out=out, trials=args.trials, workers=args.workers, address=args.address, sampler_seed=args.sampler_seed,
         resume=args.resume,
     )  # fmt: skip
     gains = ", ".join(f"{k} {v:.4g}" for k, v in best.gains.items())
-    versus = f" (Table II's gains: {best.baseline:.4g})" if best.baseline is not None else ""
+    moves = any(n in POSITION_NAMES for n in best.gains)
+    files = "Table II's and position.yaml's gains" if moves else "Table II's gains"
+    versus = f" ({files}: {best.baseline:.4g})" if best.baseline is not None else ""
     print(f"best: trial {best.trial}, objective {best.objective:.4g}{versus}: {gains}")
-    print(f"{out / BEST}; every trial in {out / TRIALS}")
+    position = f" and {out / BEST_POSITION}" if moves else ""
+    print(f"{out / BEST}{position}; every trial in {out / TRIALS}")
     return 0

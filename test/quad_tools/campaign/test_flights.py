@@ -1,0 +1,81 @@
+"""A campaign flight's files and row, without flying: its gains files and fly arguments, its figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from quad_controller.gains import default_gains_path, load_gains
+from quad_controller.position_gains import load_position_gains
+from quad_tools.campaign.flights import GAINS, POSITION_GAINS, gains_argv, summary_figures
+from quad_tools.campaign.spec import Point
+
+
+def test_a_point_with_position_gains_gets_both_files(tmp_path: Path) -> None:
+    point = Point(0, {"position.kp": 0.8, "position.vel_kp": 2.2, "roll.kp": 30.0}, 0)
+    argv = gains_argv(point, tmp_path)
+    assert argv == ["--gains", str(tmp_path / GAINS), "--position-gains", str(tmp_path / POSITION_GAINS)]
+    assert load_gains(tmp_path / GAINS).roll.kp == 30.0
+    position = load_position_gains(tmp_path / POSITION_GAINS)
+    assert (position.kp, position.vel_kp) == (0.8, 2.2)
+
+
+def test_a_point_of_pid_gains_only_flies_as_before(tmp_path: Path) -> None:
+    assert gains_argv(Point(0, {}, 0), tmp_path) == ["--gains", str(tmp_path / GAINS)]
+    assert load_gains(tmp_path / GAINS) == load_gains(default_gains_path())  # Table II
+    assert not (tmp_path / POSITION_GAINS).exists()
+
+
+def test_the_row_has_every_scalar_and_each_roll_peak(tmp_path: Path) -> None:
+    summary = {
+        "status": "ok",
+        "steps": 3001,
+        "altitude_rise_time": None,
+        "roll_segments": [{"peak_deg": 9.7}, {"peak_deg": -8.1}],
+        "messages": {"odom": {"received": 3}},
+        "tracking_from_s": None,
+        "waypoint_settling_s": None,
+    }
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    row = summary_figures(tmp_path / "summary.json")
+    assert row == {"status": "ok", "steps": 3001, "altitude_rise_time": None, "tracking_from_s": None,
+                   "roll_peak_1_deg": 9.7, "roll_peak_2_deg": -8.1}  # fmt: skip
+
+
+def test_a_missions_row_has_its_tracking_and_each_waypoint_and_no_roll_peaks(tmp_path: Path) -> None:
+    summary = {
+        "status": "ok",
+        "steps": 5001,
+        "roll_segments": [{"peak_deg": 0.1 * i} for i in range(5000)],  # one per step: the position loop's
+        "tracking_from_s": 7.28,
+        "position_rms_error_m": 0.004,
+        "position_max_error_m": 0.01,
+        "altitude_max_error_m": 0.002,
+        "path_length_m": 12.1,
+        "reference_path_length_m": 12.0,
+        "waypoints_settled": 1,
+        "waypoint_settling_s": [None, 2.5, None],
+        "waypoint_final_error_m": [0.0, 0.01, 0.3],
+    }
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    row = summary_figures(tmp_path / "summary.json")
+    tracking = ["tracking_from_s", "position_rms_error_m", "position_max_error_m", "altitude_max_error_m"]
+    tracking += ["path_length_m", "reference_path_length_m", "waypoints_settled"]
+    assert {k: row[k] for k in tracking} == {k: summary[k] for k in tracking}
+    assert not any(k.startswith("roll_peak_") for k in row)
+    # numbered as fly prints them: waypoint 0 is the start, not scored
+    assert [row[f"waypoint_{i}_settling_s"] for i in range(3)] == [None, 2.5, None]
+    assert [row[f"waypoint_{i}_final_error_m"] for i in range(3)] == [0.0, 0.01, 0.3]
+    assert "messages" not in row and "waypoint_settling_s" not in row and "roll_segments" not in row
+
+
+@pytest.mark.parametrize("waypoints", [None, []])
+def test_a_flight_without_waypoints_has_no_waypoint_columns(tmp_path: Path, waypoints: list[float] | None) -> None:
+    (tmp_path / "summary.json").write_text(json.dumps({"status": "ok", "waypoint_settling_s": waypoints}))
+    assert summary_figures(tmp_path / "summary.json") == {"status": "ok"}
+
+
+def test_a_missing_summary_is_a_status(tmp_path: Path) -> None:
+    assert summary_figures(tmp_path / "summary.json") == {"status": "no_summary"}
