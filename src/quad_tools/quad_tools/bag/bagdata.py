@@ -10,6 +10,7 @@ for an answer, so each series keeps the first message of every stamp and counts 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +32,7 @@ ESTIMATE = "imu/data"
 MOTOR_SPEEDS = "motor_speeds"
 COMMAND = "command/motor_speed"
 SETPOINT = "setpoint"
+TRAJECTORY = "command/trajectory"  # a mission's position reference; the paper's attitude flights have none
 CLOCK = "/clock"  # global, never under the namespace
 TYPES = {
     ODOM: "nav_msgs/msg/Odometry",
@@ -38,6 +40,7 @@ TYPES = {
     MOTOR_SPEEDS: "sensor_msgs/msg/JointState",
     COMMAND: "sensor_msgs/msg/JointState",
     SETPOINT: "geometry_msgs/msg/PoseStamped",
+    TRAJECTORY: "trajectory_msgs/msg/MultiDOFJointTrajectory",
     CLOCK: "rosgraph_msgs/msg/Clock",
 }
 ROTORS = 4
@@ -112,6 +115,34 @@ class Setpoints:
 
 
 @dataclass(frozen=True)
+class Reference:
+    """``command/trajectory``: the first point of each message, in ``odom``, as position_node reads it.
+
+    ``values`` are the reference rows of flight/tracking.py: x y z (m), yaw (rad), vx vy vz
+    (m/s), ax ay az (m/s^2); a point without velocities or accelerations reads them as zero.
+    """
+
+    t: np.ndarray  # (n,) s
+    values: np.ndarray  # (n, 10)
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.values[:, 0:3]
+
+    @property
+    def yaw(self) -> np.ndarray:
+        return self.values[:, 3]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.values[:, 4:7]
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        return self.values[:, 7:10]
+
+
+@dataclass(frozen=True)
 class TopicStats:
     messages: int  # as stored in the bag
     duplicates: int  # same stamp again (lockstep re-sends), dropped
@@ -131,6 +162,7 @@ class FlightData:
     command: RotorSpeeds | None
     setpoint: Setpoints | None
     clock: np.ndarray | None  # (n,) s, /clock values
+    reference: Reference | None = None  # a mission's command/trajectory
     stats: dict[str, TopicStats] = field(default_factory=dict)  # keyed by full topic name
 
     @property
@@ -168,6 +200,20 @@ def _pose_row(msg: Any) -> list[float] | None:
     return [float(msg.pose.position.z), *_quat(msg.pose.orientation)]
 
 
+def _trajectory_row(msg: Any) -> list[float] | None:
+    # The first point's first transform (a point without one breaks the contract); yaw of its
+    # rotation, ZYX; empty velocities or accelerations are zero (a position-only waypoint).
+    if not msg.points or not msg.points[0].transforms:
+        return None
+    point = msg.points[0]
+    tf = point.transforms[0]
+    x, y, z, w = _quat(tf.rotation)
+    row = [*_vec(tf.translation), math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)]
+    for twists in (point.velocities, point.accelerations):
+        row += list(_vec(twists[0].linear)) if twists else [0.0, 0.0, 0.0]
+    return row
+
+
 def _clock_row(msg: Any) -> list[float] | None:
     return []
 
@@ -178,9 +224,10 @@ ROWS: dict[str, Callable[[Any], list[float] | None]] = {
     MOTOR_SPEEDS: _joint_row,
     COMMAND: _joint_row,
     SETPOINT: _pose_row,
+    TRAJECTORY: _trajectory_row,
     CLOCK: _clock_row,
 }
-WIDTH = {ODOM: 13, ESTIMATE: 4, MOTOR_SPEEDS: ROTORS, COMMAND: ROTORS, SETPOINT: 5, CLOCK: 0}
+WIDTH = {ODOM: 13, ESTIMATE: 4, MOTOR_SPEEDS: ROTORS, COMMAND: ROTORS, SETPOINT: 5, TRAJECTORY: 10, CLOCK: 0}
 
 
 @dataclass
@@ -278,6 +325,7 @@ def read_flight(path: str | Path, namespace: str = "") -> FlightData:
         command=RotorSpeeds(*series[COMMAND]) if COMMAND in series else None,
         setpoint=setpoint,
         clock=series[CLOCK][0] if CLOCK in series else None,
+        reference=Reference(*series[TRAJECTORY]) if TRAJECTORY in series else None,
         stats=stats,
     )
 

@@ -234,18 +234,25 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
 
 
 def _plot(out: Path, plan: FlightPlan) -> None:
-    """The paper's Fig. 7 and 8 (and filter vs truth, and the camera's contact sheet if it has one),
-    from the bag alone, like `quadsim plot`; with several vehicles, each vehicle's in DIR/<namespace>/."""
+    """The paper's Fig. 7 and 8 (and filter vs truth, the camera's contact sheet if it has one, and a
+    mission's path and position error if it has a reference), from the bag alone, like `quadsim plot`;
+    with several vehicles, each vehicle's in DIR/<namespace>/."""
     from quad_tools.bag.bagdata import read_flight
     from quad_tools.figures.contact_sheet import write_contact_sheet
     from quad_tools.figures.paper import write_figures
+    from quad_tools.figures.tracking import write_tracking_figures
 
+    def say(line: str) -> None:
+        _say(line, plan)
+
+    settle_time = plan.tracking.settle_time if plan.tracking is not None else None
     for ns in vehicle_namespaces(plan.vehicles):
         data = read_flight(out / "bag", ns)
         (out / ns).mkdir(exist_ok=True)
-        paths = write_figures(data, out / ns, progress=lambda line: _say(line, plan))
-        sheet = write_contact_sheet(out / "bag", ns, out / ns, progress=lambda line: _say(line, plan))
-        for path in [*paths, *([sheet] if sheet is not None else [])]:
+        paths = write_figures(data, out / ns, progress=say)
+        sheet = write_contact_sheet(out / "bag", ns, out / ns, progress=say)
+        tracking = write_tracking_figures(data, out / ns, progress=say, settle_time=settle_time)
+        for path in [*paths, *([sheet] if sheet is not None else []), *tracking]:
             print(f"figure: {path}", flush=True)
 
 
