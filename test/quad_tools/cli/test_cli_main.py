@@ -37,7 +37,7 @@ def test_fly_defaults() -> None:
     args = build_parser().parse_args(["fly"])
     assert args.verb == "fly"
     assert args.func is fly_module.main
-    assert args.scenario == "paper"
+    assert args.scenario is None  # the paper's test, unless --waypoints makes it a mission
     assert args.duration is None
     assert args.realtime is None  # lockstep
     assert args.seed == 0
@@ -139,7 +139,7 @@ def test_missing_scenario_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[s
     out, err = capsys.readouterr()
     assert out == ""
     assert "Traceback" not in err
-    assert _error_lines(err) == ["quadsim fly: error: no scenario named 'nope' (available: hover, paper, takeoff)"]
+    assert _error_lines(err) == ["quadsim fly: error: no scenario named 'nope' (available: circle, figure8, hold, hover, paper, square, takeoff)"]
     assert not rclpy.ok()
     assert list(no_ros.iterdir()) == []  # not even a run directory
 

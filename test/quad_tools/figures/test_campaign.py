@@ -251,7 +251,7 @@ def test_a_one_gain_sweep_draws_only_the_line_figure_with_roll_peak(tmp_path: Pa
         (
             ["flight", "index", "seed", "status", "roll_rms_error_deg"],
             [{"flight": 0, "index": 0, "seed": 0, "status": "ok", "roll_rms_error_deg": 1.0}],
-            r"no gain column \(altitude\|roll\|pitch\|yaw\.kp\|ki\|kd\)",
+            r"no gain column \(altitude\|roll\|pitch\|yaw\.kp\|ki\|kd or position\.\*\)",
         ),
         (
             RESULT_HEAD + RESULT_FIGURES,
@@ -380,3 +380,32 @@ def test_quadsim_plot_errors_are_one_line(tmp_path: Path, capsys: pytest.Capture
     (tmp_path / "results.csv").unlink()
     assert main(["plot", str(tmp_path)]) == 2  # neither CSV: read as a bag, which it is not
     assert "metadata.yaml" in capsys.readouterr().err
+
+
+def test_a_sweep_of_the_position_loop_is_drawn_with_its_tracking_figures(tmp_path: Path) -> None:
+    header = [
+        "flight",
+        "position.kp",
+        "position.vel_kp",
+        "seed",
+        "status",
+        "position_rms_error_m",
+        "position_max_error_m",
+    ]
+    rows = [
+        {
+            "flight": str(i),
+            "position.kp": kp,
+            "position.vel_kp": kv,
+            "seed": 0,
+            "status": "ok",
+            "position_rms_error_m": 0.001 * (i + 1),
+            "position_max_error_m": 0.002 * (i + 1),
+        }
+        for i, (kp, kv) in enumerate([(0.8, 1.8), (0.8, 2.2), (0.95, 1.8), (0.95, 2.2)])
+    ]
+    write_csv(tmp_path / "results.csv", header, rows)
+    results = campaign.read_sweep(tmp_path)
+    assert results.swept == ("position.kp", "position.vel_kp")
+    assert list(results.figures) == ["position_rms_error_m", "position_max_error_m"]
+    assert results.figures["position_rms_error_m"].tolist() == pytest.approx([0.001, 0.002, 0.003, 0.004])

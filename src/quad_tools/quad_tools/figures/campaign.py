@@ -25,7 +25,7 @@ from matplotlib.patches import Rectangle
 from matplotlib.transforms import blended_transform_factory
 
 from quad_tools.campaign.runner import RESULTS
-from quad_tools.campaign.spec import AXES, GAIN_NAMES, TERMS
+from quad_tools.campaign.spec import AXES, CAMPAIGN_NAMES, TERMS
 from quad_tools.campaign.tuner import TRIALS
 from quad_tools.errors import CliError
 from quad_tools.figures.paper import COMMAND, ESTIMATE, MEASURED, new_figure, paper_style, save
@@ -37,8 +37,15 @@ SWEEP_FIGURES = (
     ("altitude_rise_time", "altitude rise time (s)"),
     ("roll_peak_1_deg", "first roll peak (deg)"),
 )
-LABELS = dict(SWEEP_FIGURES)
-GAIN_PATTERN = f"{'|'.join(AXES)}.{'|'.join(TERMS)}"
+# A mission's campaign: its tracking figures instead (results.csv has them as columns).
+MISSION_FIGURES = (
+    ("position_rms_error_m", "position rms error (m)"),
+    ("position_max_error_m", "position max error (m)"),
+    ("altitude_max_error_m", "altitude max error (m)"),
+    ("waypoint_1_settling_s", "first waypoint's settling time (s)"),
+)
+LABELS = dict(SWEEP_FIGURES + MISSION_FIGURES)
+GAIN_PATTERN = f"{'|'.join(AXES)}.{'|'.join(TERMS)} or position.*"
 FLIGHTS, FAILED = "0.55", COMMAND
 
 
@@ -113,7 +120,7 @@ def _column(path: Path, rows: list[dict[str, str]], name: str, kind: Callable[[s
 
 
 def _gain_names(path: Path, header: list[str]) -> list[str]:
-    names = [c for c in header if c in GAIN_NAMES]
+    names = [c for c in header if c in CAMPAIGN_NAMES]
     if not names:
         raise CliError(f"{path}: no gain column ({GAIN_PATTERN}): not a campaign's results")
     return names
@@ -135,9 +142,11 @@ def read_sweep(directory: Path) -> SweepResults:
     if not ok.any():
         counts = ", ".join(f"{n} {s}" for s, n in Counter(status).most_common())
         raise CliError(f"{path}: no flight is ok ({counts}): nothing to plot")
-    present = [name for name, _ in SWEEP_FIGURES if name in header]
+    mission = any(row.get("position_rms_error_m") for row in rows)  # a mission's flights: its tracking
+    wanted = MISSION_FIGURES if mission else SWEEP_FIGURES
+    present = [name for name, _ in wanted if name in header]
     if not present:
-        raise CliError(f"{path}: none of the figures {', '.join(LABELS)} is a column")
+        raise CliError(f"{path}: none of the figures {', '.join(name for name, _ in wanted)} is a column")
     figures = {name: np.where(ok, [_number(row.get(name)) for row in rows], np.nan) for name in present}
     return SweepResults(path, swept, gains, ok, figures)
 

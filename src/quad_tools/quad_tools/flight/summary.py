@@ -138,9 +138,10 @@ def summarize(rec: Record, *, wall_time: float, sensor_period: float, tracking: 
         overshoot = 0.0
 
     segments = []
-    change = np.nonzero(np.diff(roll_sp) != 0)[0] + 1
+    # A mission's roll setpoint is the position loop's, new every step: no segments to report.
+    change = np.nonzero(np.diff(roll_sp) != 0)[0] + 1 if tracking is None else np.array([], dtype=int)
     bounds = [0, *change.tolist(), len(roll_sp)]
-    for a, b in itertools.pairwise(bounds):
+    for a, b in itertools.pairwise(bounds if tracking is None else []):
         value = float(roll_sp[a])
         if b > a and abs(value) > 1e-9:
             peak = float(np.max(roll[a:b]) if value > 0 else np.min(roll[a:b]))
