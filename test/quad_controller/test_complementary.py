@@ -161,3 +161,124 @@ def test_bad_inputs() -> None:
         f.update(np.zeros(3), np.zeros(2), 0.01)
     with pytest.raises(ControllerError, match="quaternion must be 4 finite numbers"):
         Attitude.from_quaternion(np.zeros(4))
+
+
+# -- the acceleration compensation (world_acceleration) -----------------------------------------
+
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+def coordinated_turn(centre_bearing: float, *, speed: float = 2.0, radius: float = 1.0):
+    """A steady level turn: the true attitude, and per step (gyro, specific force, world acceleration).
+
+    The vehicle flies a circle at ``speed`` with its yaw turning at the circle's rate, the
+    centre at ``centre_bearing`` from its nose; its thrust holds the centripetal acceleration and
+    gravity: body z along a + g e3. The IMU reads f = R^T (a + g e3) and gyro = R^T omega.
+    """
+    omega = speed / radius
+    # Where the centre is, seen from the vehicle at yaw 0: the centripetal acceleration's direction.
+    inward = np.array([math.cos(centre_bearing), math.sin(centre_bearing), 0.0])
+    a0 = speed**2 / radius * inward
+    pitch = math.atan2(a0[0], G)
+    roll = math.atan2(-a0[1], math.hypot(a0[0], G))
+    thrust = a0 + G * E3
+    np.testing.assert_allclose(euler_to_matrix(roll, pitch, 0.0) @ E3, thrust / np.linalg.norm(thrust), atol=1e-12)
+
+    def sample(t: float) -> tuple[np.ndarray, tuple, tuple, tuple]:
+        yaw = omega * t
+        R = euler_to_matrix(roll, pitch, yaw)
+        a = euler_to_matrix(0.0, 0.0, yaw) @ a0  # turns with the vehicle
+        return R, tuple(R.T @ (omega * E3)), tuple(R.T @ (a + G * E3)), tuple(a)
+
+    return roll, pitch, sample
+
+
+def body_z_error(att: Attitude, R: np.ndarray) -> float:
+    """rad between the estimate's body z and the true one."""
+    estimate = euler_to_matrix(att.roll, att.pitch, att.yaw) @ E3
+    return math.asin(min(1.0, float(np.linalg.norm(np.cross(estimate, R @ E3)))))  # asin: exact near 0
+
+
+@pytest.mark.parametrize("bearing_deg", [180.0, 90.0, -45.0, 135.0])
+def test_in_a_steady_turn_the_compensated_filter_stays_at_the_true_tilt_and_the_paper_s_drifts_to_level(
+    bearing_deg: float,
+) -> None:
+    roll, pitch, sample = coordinated_turn(math.radians(bearing_deg))
+    true_tilt = math.acos(math.cos(roll) * math.cos(pitch))
+    assert math.degrees(true_tilt) == pytest.approx(22.18, abs=0.01)  # atan(4 / 9.81)
+    tau, dt = 0.5, 0.002
+    plain, compensated = ComplementaryFilter(time_constant=tau), ComplementaryFilter(time_constant=tau)
+    R0 = euler_to_matrix(roll, pitch, 0.0)
+    for f in (plain, compensated):  # both start at the truth
+        f.update(np.zeros(3), R0.T @ (G * E3), 0.0)
+    for k in range(1, round(5 * tau / dt) + 1):
+        R, gyro, accel, a = sample(k * dt)
+        p = plain.update(gyro, accel, dt)
+        c = compensated.update(gyro, accel, dt, world_acceleration=a)
+        assert body_z_error(c, R) < 1e-9, k
+        assert (c.roll, c.pitch) == pytest.approx((roll, pitch), abs=1e-9)
+    # The accelerometer reads the thrust alone (along body z): "level", and the paper's filter believes it.
+    estimated_tilt = math.acos(math.cos(p.roll) * math.cos(p.pitch))
+    assert estimated_tilt < true_tilt - math.radians(4.0)
+    assert body_z_error(p, R) > math.radians(5.0)
+    assert c.yaw == pytest.approx(wrap_angle(2.0 * 5 * tau), abs=1e-9)
+
+
+def test_in_a_steady_turn_the_compensated_filter_finds_the_true_tilt_from_a_level_start() -> None:
+    _, _, sample = coordinated_turn(math.radians(60.0))
+    tau, dt = 0.2, 0.002
+    f = ComplementaryFilter(time_constant=tau)
+    _, _, accel, _ = sample(0.0)
+    assert f.update(np.zeros(3), accel, 0.0).roll == pytest.approx(0.0, abs=1e-12)  # the first sample says level
+    errors = []
+    for k in range(1, round(10 * tau / dt) + 1):
+        R, gyro, accel, a = sample(k * dt)
+        errors.append(body_z_error(f.update(gyro, accel, dt, world_acceleration=a), R))
+    assert errors[0] > math.radians(20.0)
+    assert errors[round(tau / dt)] < 0.5 * errors[0]
+    assert errors[-1] < 0.02 * errors[0]
+    # What is left is the yaw's: gyro-only, it picked up an error while the tilt was wrong, and
+    # R^T a turns a by that error, at most |a| / g rad of tilt per rad of yaw (a = 4 m/s^2 here).
+    yaw_error = abs(wrap_angle(f.attitude.yaw - 2.0 * k * dt))
+    assert 0.0 < errors[-1] <= 4.0 / G * yaw_error
+
+
+def test_without_world_acceleration_the_filter_is_the_paper_s_to_the_bit() -> None:
+    """The paper's flight depends on it: None, or no argument, is the filter as it was before the compensation.
+
+    The hex values are what the filter gave for this sequence before world_acceleration existed.
+    """
+
+    def sequence() -> list[tuple[tuple[float, float, float], tuple[float, float, float], float]]:
+        out = []
+        for k in range(400):
+            t = k * 0.002
+            gyro = (0.3 * math.sin(3.1 * t), -0.2 * math.cos(1.7 * t), 0.5 * math.sin(0.9 * t + 0.4))
+            accel = (1.5 * math.sin(2.3 * t) - 0.4, 0.8 * math.cos(1.1 * t), 9.81 + 0.6 * math.sin(5.0 * t))
+            out.append((gyro, accel, 0.0 if k == 0 else (0.002 if k % 7 else 0.003)))
+        return out
+
+    old, none = ComplementaryFilter(time_constant=0.098), ComplementaryFilter(time_constant=0.098)
+    for gyro, accel, dt in sequence():
+        a = old.update(gyro, accel, dt)
+        b = none.update(gyro, accel, dt, world_acceleration=None)
+        assert a == b
+    assert [v.hex() for v in (a.roll, a.pitch, a.yaw)] == [
+        "0x1.3b55d45eca0a0p-4",
+        "-0x1.efa75b67062e0p-4",
+        "0x1.1bfb7be44e310p-2",
+    ]
+    # A zero acceleration takes nothing out.
+    zero = ComplementaryFilter(time_constant=0.098)
+    for gyro, accel, dt in sequence():
+        c = zero.update(gyro, accel, dt, world_acceleration=(0.0, 0.0, 0.0))
+    assert (c.roll, c.pitch, c.yaw) == pytest.approx((a.roll, a.pitch, a.yaw), abs=1e-15)
+
+
+def test_a_bad_world_acceleration_is_refused() -> None:
+    f = ComplementaryFilter(time_constant=1.0)
+    f.update(np.zeros(3), np.array([0.0, 0.0, G]), 0.0)
+    with pytest.raises(ControllerError, match="world_acceleration must be finite"):
+        f.update(np.zeros(3), np.array([0.0, 0.0, G]), 0.01, world_acceleration=(0.0, math.nan, 0.0))
+    with pytest.raises(ControllerError, match=r"world_acceleration must have shape \(3,\)"):
+        f.update(np.zeros(3), np.array([0.0, 0.0, G]), 0.01, world_acceleration=(0.0, 0.0))

@@ -6,6 +6,8 @@ import yaml
 
 from quad_controller.errors import ControllerError
 from quad_controller.scenario import load_scenario, scenario_path
+from quad_controller.trajectories import PeriodicCurve, WaypointSteps
+from quad_controller.trajectory_spec import Tracking
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.vehicle import VehicleParams
 
@@ -163,3 +165,80 @@ def test_held_over_is_where_setpoint_at_stays_the_same(name: str) -> None:
             assert scenario.setpoint_at(u) == scenario.setpoint_at(t), (t, u)
         # Nothing starts strictly inside the window.
         assert not [s for s in starts if start < s < end]
+
+
+# -- mission scenarios (a trajectory instead of setpoints) --------------------------------------
+
+
+def test_the_bundled_missions_load(params: VehicleParams) -> None:
+    circle = load_scenario(scenario_path("circle"))
+    assert circle.is_mission and isinstance(circle.reference, PeriodicCurve)
+    assert (circle.initial_position, circle.duration) == ((1.0, 0.0, 1.5), 20.0)
+    assert circle.initial_rotor_speed(params) == params.hover_speed
+    # It starts where the vehicle does, on the circle, at rest.
+    start = circle.reference.at(0.0)
+    assert start.position == pytest.approx(circle.initial_position) and start.velocity == (0.0, 0.0, 0.0)
+    assert circle.tracking == Tracking(
+        settle_time=pytest.approx(2 * math.pi + 1.0), settling_radius=0.1, settled_for=3.0
+    )
+    assert (circle.altitude, circle.roll, circle.pitch, circle.yaw) == ((), (), (), ())
+    eight = load_scenario(scenario_path("figure8"))
+    assert isinstance(eight.reference, PeriodicCurve) and eight.duration == 25.0
+    assert eight.reference.at(0.0).position == pytest.approx(eight.initial_position)
+    # Waypoint missions last as long as their waits (no duration key).
+    square = load_scenario(scenario_path("square"))
+    assert isinstance(square.reference, WaypointSteps) and square.duration == 34.0
+    assert square.reference.at(0.0).position == square.initial_position
+    assert square.tracking == Tracking(settle_time=0.0, settling_radius=0.1, settled_for=3.0)
+    hold = load_scenario(scenario_path("hold"))
+    assert hold.duration == 12.0 and hold.tracking is not None and hold.tracking.settle_time == 2.0
+    assert hold.reference is not None and hold.reference.at(11.0).position == hold.initial_position
+
+
+def test_a_setpoint_scenario_is_not_a_mission() -> None:
+    paper = load_scenario(scenario_path("paper"))
+    assert not paper.is_mission and paper.reference is None and paper.tracking is None
+
+
+def test_a_mission_has_no_setpoints() -> None:
+    circle = load_scenario(scenario_path("circle"))
+    with pytest.raises(ControllerError, match=r"^circle: a mission scenario has a trajectory, not setpoints$"):
+        circle.setpoint_at(1.0)
+
+
+@pytest.fixture()
+def mission() -> dict:
+    return yaml.safe_load(scenario_path("circle").read_text())
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (
+            lambda d: d.update(setpoints={}),
+            r"scn\.yaml: unknown key 'setpoints' \(allowed: name, initial_state, duration, trajectory, tracking\)",
+        ),
+        (lambda d: d.pop("initial_state"), r"scn\.yaml: missing key 'initial_state'"),
+        (lambda d: d.update(name=3), r"scn\.yaml: name: expected a non-empty string"),
+        (lambda d: d.update(duration={"value": -1.0, "unit": "s"}), r"scn\.yaml: duration: must be > 0 s"),
+        (lambda d: d.update(trajectory=None), r"scn\.yaml: trajectory: expected a mapping with a type"),
+        (lambda d: d.update(tracking={"settle_time": 1}), r"scn\.yaml: tracking\.settle_time: expected a mapping"),
+        (lambda d: d.update(end_on=["landing"]), r"scn\.yaml: end_on: unknown event 'landing'"),
+    ],
+)
+def test_a_bad_mission_file_names_the_key(tmp_path: Path, mission: dict, mutate, message: str) -> None:
+    mutate(mission)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(write(tmp_path, mission))
+
+
+def test_a_setpoint_scenario_takes_no_tracking_section(tmp_path: Path, good: dict) -> None:
+    good["tracking"] = {"settle_time": {"value": 1.0, "unit": "s"}}
+    with pytest.raises(
+        ConfigError, match=r"scn\.yaml: unknown key 'tracking' \(allowed: name, initial_state, duration, setpoints\)"
+    ):
+        load_scenario(write(tmp_path, good))
+
+
+def test_a_mission_keeps_its_end_on(tmp_path: Path, mission: dict) -> None:
+    assert load_scenario(write(tmp_path, {**mission, "end_on": ["crash"]})).end_on == ("crash",)

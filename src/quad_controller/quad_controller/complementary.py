@@ -129,8 +129,6 @@ class ComplementaryFilter:
         fx, fy, fz = f = _vector3("accel", accel)
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt >= 0.0):
             raise ControllerError(f"dt must be a finite number >= 0 s, got {dt!r}")
-        if world_acceleration is not None and self._attitude is not None:
-            fx, fy, fz = f = _gravity_part(f, _vector3("world_acceleration", world_acceleration), self._attitude)
         usable = math.sqrt(fx * fx + fy * fy + fz * fz) > _MIN_SPECIFIC_FORCE
 
         if self._attitude is None:
@@ -144,6 +142,12 @@ class ComplementaryFilter:
         roll = a.roll + rate[0] * dt
         pitch = a.pitch + rate[1] * dt
         yaw = wrap_angle(a.yaw + rate[2] * dt)
+        if world_acceleration is not None:
+            # Into the body with the attitude at this sample's time (the gyro's step done), as the
+            # accelerometer measured it: the previous sample's would lag by omega dt in a turn.
+            att = Attitude(roll, pitch, yaw)
+            fx, fy, fz = f = _gravity_part(f, _vector3("world_acceleration", world_acceleration), att)
+            usable = math.sqrt(fx * fx + fy * fy + fz * fz) > _MIN_SPECIFIC_FORCE
         if usable:
             acc_roll, acc_pitch = accel_angles(f)
             k = 1.0 - self.alpha(dt)

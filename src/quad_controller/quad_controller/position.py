@@ -124,9 +124,9 @@ class PositionController:
         if previous_v is not None and dt > 0.0:
             mx, my, mz = (vx - previous_v[0]) / dt, (vy - previous_v[1]) / dt, (vz - previous_v[2]) / dt
             dx, dy = rax - mx, ray - my
-            if g.disturbance_observer:
-                bx, by, bz = state.thrust_axis
-                lift = (self.gravity + mz) / bz if bz > 0.1 else 0.0  # tipped over: no estimate
+            bx, by, bz = state.thrust_axis
+            if g.disturbance_observer and bz > 0.1:  # tipped over: no estimate (the last one holds)
+                lift = (self.gravity + mz) / bz
                 k = dt / (g.observer_time_constant + dt)
                 ox, oy = self.disturbance
                 self.disturbance = (ox + k * (mx - lift * bx - ox), oy + k * (my - lift * by - oy))

@@ -175,9 +175,8 @@ def waypoint_file_path(name: str, base: Path | None) -> Path:
     """A waypoint file by name (config/waypoints/NAME.txt) or path (relative to ``base``)."""
     candidate = Path(name)
     if base is not None and not candidate.is_absolute() and (candidate.suffix or "/" in name):
-        candidate = base / candidate
-        if candidate.is_file():
-            return candidate
+        # A path in a scenario is the scenario's folder's, never the working directory's.
+        return resolve("waypoints", str(base / candidate), suffix=".txt")
     return resolve("waypoints", name, suffix=".txt")
 
 
@@ -185,7 +184,11 @@ def _waypoint_file(body: Mapping[str, Any], where: str, base: Path | None) -> Re
     name = body["file"]
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{where}.file: expected a waypoint file's name or path, got {name!r}")
-    waypoints = load_waypoints(waypoint_file_path(name, base))
+    try:
+        path = waypoint_file_path(name, base)
+    except ConfigError as exc:  # a file not found: say which scenario key names it
+        raise ConfigError(f"{where}.file: {exc}") from None
+    waypoints = load_waypoints(path)
     if "smooth_speed" not in body or body["smooth_speed"] is None:
         return WaypointSteps(waypoints)
     speed = _number(body["smooth_speed"], "velocity", f"{where}.smooth_speed", positive=True)

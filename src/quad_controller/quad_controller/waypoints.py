@@ -41,7 +41,8 @@ def parse_waypoints(text: str, *, source: str) -> tuple[Waypoint, ...]:
             except ValueError:
                 raise ConfigError(f"{where}: {name} is not a number: {_shown(word)}") from None
             if not math.isfinite(value):
-                raise ConfigError(f"{where}: {name} must be a finite number, got {word}")
+                shown = word if len(word) <= 60 else word[:60] + "..."  # a 400-digit number reads as inf
+                raise ConfigError(f"{where}: {name} must be a finite number, got {shown}")
             values.append(value)
         wait, x, y, z, yaw = values
         if not wait > 0.0:
