@@ -85,14 +85,30 @@ def heading(orientation: Quat) -> float:
 
 
 def position_state(*, position: Vec3, orientation: Quat, body_velocity: Vec3) -> PositionState | None:
-    """The position loop's state from odometry: world position and velocity, and heading.
+    """The position loop's state from odometry: world position and velocity, heading and thrust axis.
 
-    None for an all-zero quaternion, which a message may carry and no rotation is."""
-    if not any(orientation):
+    One pass over the rotation matrix of the normalised q (world_velocity, heading and thrust_axis
+    each on their own agree with it to a few ulp: test_inputs.py). None for an all-zero
+    quaternion, which a message may carry and no rotation is."""
+    x, y, z, w = orientation
+    n = x * x + y * y + z * z + w * w
+    if n == 0.0:
         return None
+    s = 2.0 / n
+    xx, yy, zz = s * x * x, s * y * y, s * z * z
+    xy, xz, yz = s * x * y, s * x * z, s * y * z
+    wx, wy, wz = s * w * x, s * w * y, s * w * z
+    u, v, c = body_velocity
     px, py, pz = position
     return PositionState(
-        (px, py, pz), world_velocity(orientation, body_velocity), heading(orientation), thrust_axis(orientation)
+        (px, py, pz),
+        (
+            (1.0 - yy - zz) * u + (xy - wz) * v + (xz + wy) * c,
+            (xy + wz) * u + (1.0 - xx - zz) * v + (yz - wx) * c,
+            (xz - wy) * u + (yz + wx) * v + (1.0 - xx - yy) * c,
+        ),
+        math.atan2(xy + wz, 1.0 - yy - zz),
+        (xz + wy, yz - wx, 1.0 - xx - yy),
     )
 
 

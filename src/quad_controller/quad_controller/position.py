@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from .controller import Setpoint
 from .errors import ControllerError
 from .position_gains import PositionGains
-from .reference import ReferencePoint, Vec3
+from .reference import PointLike, ReferencePoint, Vec3
 
 _isfinite = math.isfinite
 
@@ -83,7 +83,7 @@ class PositionController:
         self.feedforward = (0.0, 0.0)  # m/s^2, a_ff
         self.saturated = False
 
-    def update(self, reference: ReferencePoint, state: PositionState, dt: float) -> Setpoint:
+    def update(self, reference: ReferencePoint | PointLike, state: PositionState, dt: float) -> Setpoint:
         """The attitude and altitude setpoint for this step; dt (s) since the previous one, 0 for the first."""
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not _isfinite(dt) or dt < 0.0:
             raise ControllerError(f"dt must be a finite number >= 0 s, got {dt!r}")

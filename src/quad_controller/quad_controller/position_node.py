@@ -31,7 +31,6 @@ from quad_msgs_bridge.vehicle import load_vehicle
 from .inputs import heading, position_state, thrust_axis
 from .position import PositionController, PositionState
 from .position_gains import LIVE, SECTION, check_gain, check_tilt, load_position_gains
-from .reference import ReferencePoint
 
 
 class StateType(enum.Enum):
@@ -173,9 +172,8 @@ class PositionNode(ComposableNode):
             return
         if self.wait_for_reference and ref.stamp_ns != t:
             return
-        point = ReferencePoint(ref.position, ref.velocity, ref.acceleration, ref.yaw, ref.yaw_rate)
         dt = 0.0 if self.last_ns is None else (t - self.last_ns) * 1e-9
-        sp = self.controller.update(point, vehicle, dt)
+        sp = self.controller.update(ref, vehicle, dt)  # the decoded point, as a ReferencePoint reads
         self.last_ns = t
         self.last_msg = conversions.setpoint_msg(
             stamp_ns=t,

@@ -36,6 +36,19 @@ class ReferencePoint:
         )
 
 
+class PointLike(Protocol):
+    """What the position loop reads of a reference point: a ReferencePoint, or a decoded message's values."""
+
+    @property
+    def position(self) -> Vec3: ...
+    @property
+    def velocity(self) -> Vec3: ...
+    @property
+    def acceleration(self) -> Vec3: ...
+    @property
+    def yaw(self) -> float: ...
+
+
 class Reference(Protocol):
     """A position reference over sim time."""
 
