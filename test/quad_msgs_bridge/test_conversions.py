@@ -124,6 +124,34 @@ def test_read_odometry_rejects_nan() -> None:
         cv.read_odometry(msg)
 
 
+def test_odometry_velocity_is_the_twist_rotated_into_the_world() -> None:
+    from quad_msgs_bridge.rotations import euler_to_matrix, euler_to_quaternion
+
+    roll, pitch, yaw = 0.3, -0.2, 2.0
+    q = euler_to_quaternion(roll, pitch, yaw)
+    body = [0.4, -1.1, 0.25]
+    msg = cv.odometry_msg(
+        stamp_ns=7_000_000, position=[1, 2, 3], orientation=q, linear_velocity=body, angular_velocity=[0, 0, 0]
+    )
+    stamp, world = cv.odometry_velocity(msg)
+    assert stamp == 7_000_000
+    assert world == pytest.approx(euler_to_matrix(roll, pitch, yaw) @ np.array(body), abs=1e-12)
+    msg.pose.pose.orientation.w *= 3.0  # the norm cancels out, as in every reader of a quaternion
+    assert cv.odometry_velocity(msg)[1] != pytest.approx(world, abs=1e-3)  # not a unit quaternion now ...
+    unit = cv.odometry_msg(
+        stamp_ns=0, position=[0, 0, 0], orientation=[0, 0, 0, 2.0], linear_velocity=body, angular_velocity=[0, 0, 0]
+    )
+    assert cv.odometry_velocity(unit)[1] == pytest.approx(body)  # ... but a scaled identity still is one
+    msg.twist.twist.linear.y = math.inf
+    with pytest.raises(MessageError, match=r"^Odometry message holds NaN or Inf$"):
+        cv.odometry_velocity(msg)
+    zero = cv.odometry_msg(
+        stamp_ns=0, position=[0, 0, 0], orientation=[0, 0, 0, 0], linear_velocity=body, angular_velocity=[0, 0, 0]
+    )
+    with pytest.raises(MessageError, match=r"^Odometry orientation is all zeros$"):
+        cv.odometry_velocity(zero)
+
+
 # --- rotor speeds --------------------------------------------------------------------------------
 
 

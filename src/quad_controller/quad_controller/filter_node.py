@@ -27,7 +27,6 @@ from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 
 from .complementary import ComplementaryFilter
 from .gains import load_gains
-from .inputs import world_velocity
 
 
 class Compensation(enum.Enum):
@@ -95,15 +94,17 @@ class FilterNode(ComposableNode):
 
     def _on_odom(self, msg: Odometry) -> None:
         try:
-            odom = conversions.odometry_values(msg)
+            stamp_ns, velocity = conversions.odometry_velocity(msg)
         except MessageError as exc:
             self.log.warn("bad-odom", f"odom rejected: {exc}")
             return
-        if self._velocity is not None and odom.stamp_ns <= self._velocity[0]:
-            return  # a re-send, or out of order
-        if self._velocity is not None and self._velocity[0] == self.last_ns:
-            self._previous_velocity = self._velocity
-        self._velocity = (odom.stamp_ns, world_velocity(odom.orientation, odom.linear_velocity))
+        newest = self._velocity
+        if newest is not None:
+            if stamp_ns <= newest[0]:
+                return  # a re-send, or out of order
+            if newest[0] == self.last_ns:
+                self._previous_velocity = newest
+        self._velocity = (stamp_ns, velocity)
         self._try_compensated()
 
     def _try_compensated(self) -> None:

@@ -184,6 +184,30 @@ def odometry_values(msg: Odometry) -> OdometryValues:
     return OdometryValues(stamp._sec * NS + stamp._nanosec, position, orientation, linear, angular)
 
 
+def odometry_velocity(msg: Odometry) -> tuple[int, Vec3]:
+    """The stamp and the world velocity R(q) v of an odometry (its twist is in base_link), and no more.
+
+    For a reader that wants the vehicle's velocity alone (the filter's acceleration compensation):
+    a fifth of odometry_values and the rotation, read from the slots."""
+    q, v = msg._pose._pose._orientation, msg._twist._twist._linear
+    x, y, z, w = q._x, q._y, q._z, q._w
+    u, b, c = v._x, v._y, v._z
+    if not (_isfinite(x + y + z + w) and _isfinite(u + b + c)):
+        raise MessageError("Odometry message holds NaN or Inf")
+    n = x * x + y * y + z * z + w * w
+    if n == 0.0:
+        raise MessageError("Odometry orientation is all zeros")
+    s = 2.0 / n
+    xx, yy, zz, xy, xz, yz = s * x * x, s * y * y, s * z * z, s * x * y, s * x * z, s * y * z
+    wx, wy, wz = s * w * x, s * w * y, s * w * z
+    stamp = msg._header._stamp
+    return stamp._sec * NS + stamp._nanosec, (
+        (1.0 - yy - zz) * u + (xy - wz) * b + (xz + wy) * c,
+        (xy + wz) * u + (1.0 - xx - zz) * b + (yz - wx) * c,
+        (xz - wy) * u + (yz + wx) * b + (1.0 - xx - yy) * c,
+    )
+
+
 def read_odometry(msg: Odometry) -> OdometryReading:
     v = odometry_values(msg)
     return OdometryReading(
@@ -294,18 +318,20 @@ def trajectory_msg(
     *, stamp_ns: int, position: Vector, velocity: Vector, acceleration: Vector, yaw: float, yaw_rate: float = 0.0
 ) -> MultiDOFJointTrajectory:
     """One reference point for now: position and heading as the transform, velocity and acceleration as twists."""
+    px, py, pz = position
+    vx, vy, vz = velocity
+    ax, ay, az = acceleration
     half = 0.5 * float(yaw)
-    where = fastmsg.transform(
-        fastmsg.vector3(float(position[0]), float(position[1]), float(position[2])),
-        fastmsg.quaternion(0.0, 0.0, math.sin(half), math.cos(half)),
-    )
-    zero = fastmsg.vector3(0.0, 0.0, 0.0)
+    vector3 = fastmsg.vector3
+    sec, nanosec = divmod(stamp_ns, NS)
     return fastmsg.multi_dof_trajectory(
-        _header(stamp_ns, WORLD_FRAME),
+        fastmsg.header(sec, nanosec, WORLD_FRAME),
         list(_JOINTS),
-        where,
-        fastmsg.twist(_vector3(velocity), fastmsg.vector3(0.0, 0.0, float(yaw_rate))),
-        fastmsg.twist(_vector3(acceleration), zero),
+        fastmsg.transform(
+            vector3(float(px), float(py), float(pz)), fastmsg.quaternion(0.0, 0.0, math.sin(half), math.cos(half))
+        ),
+        fastmsg.twist(vector3(float(vx), float(vy), float(vz)), vector3(0.0, 0.0, float(yaw_rate))),
+        fastmsg.twist(vector3(float(ax), float(ay), float(az)), vector3(0.0, 0.0, 0.0)),
     )
 
 
