@@ -103,6 +103,20 @@ def test_a_stalled_setpoint_source_is_named_not_the_pid_behind_it(runs: list[Fly
     assert_nothing_left(run)
 
 
+@pytest.mark.parametrize("node", ["trajectory_node", "position_node"])
+def test_a_missions_stalled_node_is_named_not_the_nodes_behind_it(
+    runs: list[FlyRun], tmp_path: Path, node: str
+) -> None:
+    run = start(runs, tmp_path, "--scenario", "circle", "--duration", "30", "--no-plot", "--no-record", *TIMEOUT)
+    flying(run, 2.0)
+    stall(run, f"quad_controller.{node}")
+    assert run.wait(GUARD) == 3, run.stderr
+    assert f"{node} stopped answering" in run.stderr
+    others = {"trajectory_node", "position_node", "pid_node", "setpoint_node"} - {node}
+    assert not any(f"{other} stopped" in run.stderr for other in others), run.stderr
+    assert_nothing_left(run)
+
+
 def test_motors_off_after_a_stall_ends_in_a_crash(runs: list[FlyRun], tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot", "--on-timeout", "motors_off", *TIMEOUT)
     flying(run, 2.0)

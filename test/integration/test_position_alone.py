@@ -12,12 +12,10 @@ import math
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from clisim import stop
 from rclpy.context import Context
 from rclpy.node import Node
 from rosharness import RosHarness, wait_for
@@ -83,16 +81,6 @@ class Track(Node):
                 stamp_ns=odom.stamp_ns, altitude=rz, orientation=euler_to_quaternion(roll, pitch, 0.0), x=rx, y=ry
             )
         )
-
-
-@pytest.fixture
-def procs() -> Iterator[list[subprocess.Popen[bytes]]]:
-    started: list[subprocess.Popen[bytes]] = []
-    try:
-        yield started
-    finally:
-        for proc in started:
-            stop(proc)
 
 
 @pytest.mark.parametrize("position_loop", ["position_node", "outside"])

@@ -11,13 +11,11 @@ import re
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from clisim import stop
 from rclpy.context import Context
 from rclpy.node import Node
 from rosharness import RosHarness, wait_for
@@ -82,16 +80,6 @@ def start_sim(log: Path, *params: str, env: dict[str, str] | None = None) -> sub
 @pytest.fixture
 def sim_log(tmp_path: Path) -> Path:
     return tmp_path / "sim_node.log"
-
-
-@pytest.fixture
-def procs() -> Iterator[list[subprocess.Popen[bytes]]]:
-    started: list[subprocess.Popen[bytes]] = []
-    try:
-        yield started
-    finally:
-        for proc in started:
-            stop(proc)
 
 
 HOVER = [

@@ -8,6 +8,7 @@ import pytest
 
 from quad_controller.reference import ReferencePoint, parse_offset, samples
 from quad_controller.trajectories import Waypoint, WaypointSteps
+from quad_msgs_bridge.errors import ConfigError
 
 
 def test_a_shifted_point_moves_its_position_only() -> None:
@@ -44,5 +45,5 @@ def test_an_offset_is_three_finite_lengths(value: object, expected: tuple[float,
     ],
 )
 def test_a_bad_offset_says_why(value: object, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ConfigError, match=match):
         parse_offset(value)

@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from quad_msgs_bridge.errors import ConfigError
+
 Vec3 = tuple[float, float, float]
 
 
@@ -73,11 +75,11 @@ def samples(reference: Reference, *, period: float, until: float) -> list[tuple[
 
 
 def parse_offset(value: object) -> Vec3:
-    """A node's ``offset`` parameter, [x, y, z] in m; ValueError with the reason for anything else."""
+    """A node's ``offset`` parameter, [x, y, z] in m; ConfigError with the reason for anything else."""
     try:
         x, y, z = (float(v) for v in value)  # type: ignore[attr-defined]
     except (TypeError, ValueError):
-        raise ValueError(f"offset: expected [x, y, z] in m, got {value!r}") from None
+        raise ConfigError(f"offset: expected [x, y, z] in m, got {value!r}") from None
     if not all(math.isfinite(v) for v in (x, y, z)):
-        raise ValueError(f"offset: expected finite numbers (m), got {[x, y, z]}")
+        raise ConfigError(f"offset: expected finite numbers (m), got {[x, y, z]}")
     return x, y, z

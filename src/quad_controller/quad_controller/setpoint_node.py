@@ -13,7 +13,6 @@ from rclpy.context import Context
 from rosgraph_msgs.msg import Clock
 
 from quad_msgs_bridge import contract, conversions
-from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.rotations import euler_to_quaternion
@@ -37,7 +36,7 @@ class SetpointNode(ComposableNode):
         )
         self.scenario = load_scenario(resolve("scenarios", str(self.get_parameter("scenario").value)))
         self.offset_ns = round(float(self.get_parameter("time_offset").value) * 1e9)
-        self.offset = _offset(self.get_parameter("offset").value)
+        self.offset = parse_offset(self.get_parameter("offset").value)
         self._held = (math.inf, -math.inf)  # the sim times over which _setpoint holds (none yet)
         self._setpoint: tuple[float, tuple[float, float, float, float]] = (0.0, (0.0, 0.0, 0.0, 1.0))
         self.pub = self.create_publisher(
@@ -60,13 +59,6 @@ class SetpointNode(ComposableNode):
                 stamp_ns=stamp_ns, altitude=altitude, orientation=orientation, x=self.offset[0], y=self.offset[1]
             )
         )
-
-
-def _offset(value: object) -> tuple[float, float, float]:
-    try:
-        return parse_offset(value)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
 
 
 def main(args: list[str] | None = None) -> int:

@@ -54,7 +54,7 @@ class TrajectoryNode(ComposableNode):
         )
         assert mission.reference is not None  # load_mission gives missions only
         self.reference = mission.reference
-        self.offset = _offset(p("offset").value)
+        self.offset = parse_offset(p("offset").value)
         check_feasible(
             self.reference,
             duration=mission.duration,
@@ -92,13 +92,6 @@ class TrajectoryNode(ComposableNode):
                 yaw_rate=point.yaw_rate,
             )
         )
-
-
-def _offset(value: object) -> tuple[float, float, float]:
-    try:
-        return parse_offset(value)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
 
 
 def main(args: list[str] | None = None) -> int:

@@ -15,6 +15,7 @@ import math
 from pathlib import Path
 
 from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.units import read_text
 
 from .trajectories import Waypoint
 
@@ -57,14 +58,7 @@ def parse_waypoints(text: str, *, source: str) -> tuple[Waypoint, ...]:
 
 def load_waypoints(path: str | Path) -> tuple[Waypoint, ...]:
     """Read a waypoint file; ConfigError naming the file (and line) when it cannot be used."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read waypoint file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    return parse_waypoints(text, source=str(path))
+    return parse_waypoints(read_text(path, "waypoint"), source=str(path))
 
 
 def _shown(text: str, limit: int = 60) -> str:

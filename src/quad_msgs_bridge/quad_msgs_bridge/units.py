@@ -90,18 +90,24 @@ def _si(value: Any, factor: float, unit: str, *, where: str) -> float:
     return si
 
 
+def read_text(path: str | Path, kind: str) -> str:
+    """A parameter file's text; a file that cannot be read, or is not UTF-8, is one ConfigError naming it."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {kind} file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+
+
 def read_yaml(path: str | Path, kind: str) -> Any:
     """Parse a parameter file; every failure becomes one ConfigError line naming the file.
 
     ``kind`` ("vehicle", "gains", "scenario") only words the message.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read {kind} file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    text = read_text(path, kind)
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:

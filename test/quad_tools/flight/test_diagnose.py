@@ -55,3 +55,18 @@ def test_an_answer_the_listener_saw_but_the_simulator_did_not_names_the_last_sta
         "pid_node stopped answering: it published command/motor_speed up to 2.000 s, the simulator waited at "
         "2.000 s (a listener received that answer but the simulator did not: the node stopped while sending it)"
     )
+
+
+def test_a_missions_chain_names_the_reference_or_the_position_loop() -> None:
+    from quad_tools.flight.diagnose import MISSION_CHAIN
+
+    behind = SIM - 2_000_000
+    # The reference stopped: the position loop, waiting for it, is not blamed, nor is the PID.
+    newest = {**stamps(behind, SIM, behind), "command/trajectory": behind}
+    stall = find_stall(newest, SIM, MISSION_CHAIN)
+    assert stall is not None and stall.stage.node == "trajectory_node"
+    assert stall.describe().startswith("trajectory_node stopped answering: it published command/trajectory up to")
+    # The reference is current and the setpoint is not: the position loop stopped.
+    stall = find_stall({**stamps(behind, SIM, behind), "command/trajectory": SIM}, SIM, MISSION_CHAIN)
+    assert stall is not None and stall.stage.node == "position_node"
+    assert find_stall({**stamps(SIM, SIM, SIM), "command/trajectory": SIM}, SIM, MISSION_CHAIN) is None

@@ -27,6 +27,12 @@ CHAIN: tuple[Stage, ...] = (
     Stage(contract.IMU.name, "filter_node"),
     Stage(contract.MOTOR_COMMAND.name, "pid_node", (contract.SETPOINT.name, contract.IMU.name)),
 )
+# A mission's chain: the reference, then the position loop that turns it into the setpoint.
+MISSION_CHAIN: tuple[Stage, ...] = (
+    Stage(contract.TRAJECTORY.name, "trajectory_node"),
+    Stage(contract.SETPOINT.name, "position_node", (contract.TRAJECTORY.name,)),
+    *CHAIN[1:],
+)
 
 
 @dataclass(frozen=True)

@@ -40,13 +40,13 @@ from quad_tools.bag.recorder import Recorder
 from quad_tools.errors import CliError
 
 from .composed import ComposedGraph, write_params_file
-from .diagnose import Stall, find_stall, unseen_answer
+from .diagnose import CHAIN, MISSION_CHAIN, Stall, find_stall, unseen_answer
 from .graph import Graph, NodeSpec, Running
 from .interrupt import CtrlC
 from .monitor import Monitor
 from .pace import Pace, falling_behind
 from .step_split import logged_split, step_split
-from .summary import Summary, summarize
+from .summary import Summary, summarize, summary_lines
 
 SENSOR_RATE = 500.0
 STARTUP = "startup_timeout"  # summary.json's status when the run could not start
@@ -295,7 +295,7 @@ def _watch(
             _drain(executor, received)
             _progress(monitor, duration, plan, end="\n")
             _report_events(monitor, plan, outcome)
-            _sim_ended(code, monitor, outcome)
+            _sim_ended(code, monitor, outcome, plan)
             return
         dead = graph.exited()
         if dead:
@@ -335,10 +335,10 @@ def _peak_memory(graph: Graph | None) -> dict[str, float]:
     return peaks | {"total": sum(peaks.values())}
 
 
-def _sim_ended(code: int, monitor: Monitor, outcome: Outcome) -> None:
+def _sim_ended(code: int, monitor: Monitor, outcome: Outcome, plan: FlightPlan) -> None:
     """Raise the CliError that says how the simulator ended its run (nothing for a clean end)."""
     if code == EXIT_LOCKSTEP_TIMEOUT:
-        stall = outcome.stall or _find_stall(monitor, None, unseen=True)
+        stall = outcome.stall or _find_stall(monitor, None, unseen=True, mission=plan.tracking is not None)
         what = stall.describe() if stall else "the simulator timed out waiting"
         raise CliError(f"{what}; the simulator stopped the run (on_timeout=stop)", code, status="controller_timeout")
     if code == EXIT_VEHICLE_EVENT:
@@ -380,7 +380,7 @@ def _fly_composed(
     _report_events(monitor, plan, outcome)
     if result.code == EXIT_STARTUP:
         raise CliError(result.message, EXIT_STARTUP, status=STARTUP)
-    _sim_ended(result.code, monitor, outcome)
+    _sim_ended(result.code, monitor, outcome, plan)
     if result.code != EXIT_OK:
         raise CliError(f"sim_node ended with code {result.code}: {result.message}", 1, status="node_died")
 
@@ -391,14 +391,20 @@ def _report_events(monitor: Monitor, plan: FlightPlan, outcome: Outcome) -> None
         _say(f"\nevent at {event.stamp_ns / 1e9:.3f} s: {event.name}: {event.message}", plan, force=True)
         if event.name == contract.EVENT_CONTROLLER_TIMEOUT and outcome.stall is None:
             # The simulator did time out: a stall is reported even when the listener saw every answer.
-            outcome.stall = _find_stall(monitor, event.stamp_ns, event.values.get("vehicle", ""), unseen=True)
+            outcome.stall = _find_stall(
+                monitor, event.stamp_ns, event.values.get("vehicle", ""), unseen=True, mission=plan.tracking is not None
+            )
             if outcome.stall is not None:
                 _say(f"  {outcome.stall.describe()}", plan, force=True)
     outcome.reported = len(monitor.events)
 
 
-def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "", *, unseen: bool = False) -> Stall | None:
-    """Who stalled at sim_ns (default: the newest /clock); with ``unseen``, never None once a clock was seen."""
+def _find_stall(
+    monitor: Monitor, sim_ns: int | None, namespace: str = "", *, unseen: bool = False, mission: bool = False
+) -> Stall | None:
+    """Who stalled at sim_ns (default: the newest /clock); with ``unseen``, never None once a clock was seen.
+
+    ``mission``: the chain is a mission's (trajectory_node and position_node before the PID)."""
     records = monitor.records
     record = records.get(namespace, monitor.record)
     if sim_ns is None:
@@ -409,11 +415,13 @@ def _find_stall(monitor: Monitor, sim_ns: int | None, namespace: str = "", *, un
         contract.SETPOINT.name: record.setpoint.stamps,
         contract.IMU.name: record.estimate.stamps,
         contract.MOTOR_COMMAND.name: record.command.stamps,
+        contract.TRAJECTORY.name: record.reference.stamps,
     }
     newest_stamps = {topic: (stamps[-1] if stamps else None) for topic, stamps in newest.items()}
     ns = namespace if namespace in records else ""
-    stall = find_stall(newest_stamps, sim_ns, namespace=ns)
-    return unseen_answer(newest_stamps, sim_ns, namespace=ns) if stall is None and unseen else stall
+    chain = MISSION_CHAIN if mission else CHAIN
+    stall = find_stall(newest_stamps, sim_ns, chain, namespace=ns)
+    return unseen_answer(newest_stamps, sim_ns, chain, namespace=ns) if stall is None and unseen else stall
 
 
 def _drain(executor: Executor, received: Callable[[], int], quiet_for: float = 1.0) -> None:
@@ -452,49 +460,4 @@ def _say(text: str, plan: FlightPlan, *, end: str = "\n", force: bool = False) -
 
 
 def _print_summary(s: Summary, namespace: str = "") -> None:
-    lines = [f"{namespace}:"] if namespace else []
-    lines += _tracking_lines(s) if s.path_length_m is not None else _attitude_lines(s)
-    lines.append(f"rotor speed {s.rotor_speed_min_rpm:.0f} - {s.rotor_speed_max_rpm:.0f} RPM")
-    lines.append(
-        f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
-    )
-    print("\n".join(lines), flush=True)
-
-
-def _attitude_lines(s: Summary) -> list[str]:
-    lines = [
-        f"altitude: {s.altitude_start:.3f} -> {s.altitude_setpoint:.3f} m, rise time "
-        + (f"{s.altitude_rise_time:.2f} s" if s.altitude_rise_time is not None else "n/a")
-        + f", overshoot {s.altitude_overshoot_percent:.1f} %, final error {s.altitude_final_error * 100:.1f} cm",
-    ]
-    for seg in s.roll_segments:
-        lines.append(
-            f"roll {seg.setpoint_deg:+.1f} deg on [{seg.start:.2f}, {seg.end:.2f}) s: peak {seg.peak_deg:+.2f} deg"
-        )
-    lines.append(
-        f"roll tracking rms {s.roll_rms_error_deg:.2f} deg; filter vs truth rms "
-        + (f"{s.filter_roll_rms_error_deg:.2f} deg" if s.filter_roll_rms_error_deg is not None else "n/a")
-    )
-    return lines
-
-
-def _tracking_lines(s: Summary) -> list[str]:
-    if s.position_rms_error_m is None or s.position_max_error_m is None or s.altitude_max_error_m is None:
-        lines = [f"position error: n/a (the flight ended before {s.tracking_from_s:.2f} s)"]
-    else:
-        lines = [
-            f"position error after {s.tracking_from_s:.2f} s: rms {s.position_rms_error_m * 100:.2f} cm, "
-            f"max {s.position_max_error_m * 100:.2f} cm; altitude within {s.altitude_max_error_m * 100:.2f} cm"
-        ]
-    lines.append(f"path {s.path_length_m:.2f} m flown, {s.reference_path_length_m:.2f} m of reference")
-    for i, settled in enumerate(s.waypoint_settling_s or []):
-        final = (s.waypoint_final_error_m or [])[i]
-        if i == 0:
-            lines.append(f"waypoint 0: the start, not scored (as in RotorS), final error {final * 100:.1f} cm")
-            continue
-        shown = f"settled in {settled:.2f} s" if settled is not None else "did not settle"
-        lines.append(
-            f"waypoint {i}: {shown} (within {s.settling_radius_m:g} m for {s.settled_for_s:g} s), "
-            f"final error {final * 100:.1f} cm"
-        )
-    return lines
+    print("\n".join(summary_lines(s, namespace)), flush=True)

@@ -223,3 +223,53 @@ def _tracking(rec: Record, tracking: Tracking | None) -> dict[str, object]:
         "waypoint_settling_s": [w.settling_time for w in f.waypoints] if f.waypoints else None,
         "waypoint_final_error_m": [w.final_error for w in f.waypoints] if f.waypoints else None,
     }
+
+
+def summary_lines(s: Summary, namespace: str = "") -> list[str]:
+    """What fly prints of a run: a mission's tracking, or the paper's altitude and roll, then the pace."""
+    lines = [f"{namespace}:"] if namespace else []
+    lines += _tracking_lines(s) if s.path_length_m is not None else _attitude_lines(s)
+    lines.append(f"rotor speed {s.rotor_speed_min_rpm:.0f} - {s.rotor_speed_max_rpm:.0f} RPM")
+    lines.append(
+        f"{s.steps} steps, {s.sim_time:.2f} s sim in {s.wall_time:.2f} s wall = {s.real_time_factor:.2f}x real time"
+    )
+    return lines
+
+
+def _attitude_lines(s: Summary) -> list[str]:
+    lines = [
+        f"altitude: {s.altitude_start:.3f} -> {s.altitude_setpoint:.3f} m, rise time "
+        + (f"{s.altitude_rise_time:.2f} s" if s.altitude_rise_time is not None else "n/a")
+        + f", overshoot {s.altitude_overshoot_percent:.1f} %, final error {s.altitude_final_error * 100:.1f} cm",
+    ]
+    for seg in s.roll_segments:
+        lines.append(
+            f"roll {seg.setpoint_deg:+.1f} deg on [{seg.start:.2f}, {seg.end:.2f}) s: peak {seg.peak_deg:+.2f} deg"
+        )
+    lines.append(
+        f"roll tracking rms {s.roll_rms_error_deg:.2f} deg; filter vs truth rms "
+        + (f"{s.filter_roll_rms_error_deg:.2f} deg" if s.filter_roll_rms_error_deg is not None else "n/a")
+    )
+    return lines
+
+
+def _tracking_lines(s: Summary) -> list[str]:
+    if s.position_rms_error_m is None or s.position_max_error_m is None or s.altitude_max_error_m is None:
+        lines = [f"position error: n/a (the flight ended before {s.tracking_from_s:.2f} s)"]
+    else:
+        lines = [
+            f"position error after {s.tracking_from_s:.2f} s: rms {s.position_rms_error_m * 100:.2f} cm, "
+            f"max {s.position_max_error_m * 100:.2f} cm; altitude within {s.altitude_max_error_m * 100:.2f} cm"
+        ]
+    lines.append(f"path {s.path_length_m:.2f} m flown, {s.reference_path_length_m:.2f} m of reference")
+    for i, settled in enumerate(s.waypoint_settling_s or []):
+        final = (s.waypoint_final_error_m or [])[i]
+        if i == 0:
+            lines.append(f"waypoint 0: the start, not scored (as in RotorS), final error {final * 100:.1f} cm")
+            continue
+        shown = f"settled in {settled:.2f} s" if settled is not None else "did not settle"
+        lines.append(
+            f"waypoint {i}: {shown} (within {s.settling_radius_m:g} m for {s.settled_for_s:g} s), "
+            f"final error {final * 100:.1f} cm"
+        )
+    return lines
