@@ -25,7 +25,7 @@ from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 
-from .complementary import ComplementaryFilter
+from .complementary import Attitude, ComplementaryFilter
 from .gains import load_gains
 
 
@@ -63,7 +63,9 @@ class FilterNode(ComposableNode):
         self.last_ns: int | None = None
         self.last_out: Imu | None = None
         self.pub = self.create_publisher(contract.IMU.msg_type, contract.IMU.name, contract.IMU.publisher_qos)
-        self.create_subscription(contract.IMU_RAW.msg_type, contract.IMU_RAW.name, self._on_imu, contract.IMU_RAW.qos)
+        # Chosen once: the paper's filter answers each sample at once, the compensated one waits for odom.
+        on_imu = self._on_imu if self.compensation is Compensation.NONE else self._on_imu_compensated
+        self.create_subscription(contract.IMU_RAW.msg_type, contract.IMU_RAW.name, on_imu, contract.IMU_RAW.qos)
         # Compensated: the raw sample waiting for its odometry, and the velocity of the last two stamps.
         self._pending: tuple[conversions.ImuValues, str] | None = None
         self._velocity: tuple[int, tuple[float, float, float]] | None = None  # the newest odom
@@ -76,21 +78,30 @@ class FilterNode(ComposableNode):
         )
 
     def _on_imu(self, msg: Imu) -> None:
+        raw = self._new_sample(msg)
+        if raw is not None:
+            dt = 0.0 if self.last_ns is None else (raw.stamp_ns - self.last_ns) * 1e-9
+            attitude = self.filter.update(raw.angular_velocity, raw.linear_acceleration, dt)
+            self._publish(raw, msg.header.frame_id or contract.IMU_FRAME, attitude)
+
+    def _on_imu_compensated(self, msg: Imu) -> None:
+        raw = self._new_sample(msg)
+        if raw is not None:
+            self._pending = (raw, msg.header.frame_id or contract.IMU_FRAME)
+            self._try_compensated()
+
+    def _new_sample(self, msg: Imu) -> conversions.ImuValues | None:
+        """The sample's values if it is a new one; a re-sent one is answered again here, a bad one logged."""
         try:
             raw = conversions.imu_values(msg)
         except MessageError as exc:
             self.log.warn("bad-imu", f"imu sample rejected: {exc}")
-            return
+            return None
         if self.last_ns is not None and raw.stamp_ns <= self.last_ns:
             if raw.stamp_ns == self.last_ns and self.last_out is not None:
                 self.pub.publish(self.last_out)
-            return
-        frame_id = msg.header.frame_id or contract.IMU_FRAME
-        if self.compensation is Compensation.NONE:
-            self._answer(raw, frame_id, None)
-            return
-        self._pending = (raw, frame_id)
-        self._try_compensated()
+            return None
+        return raw
 
     def _on_odom(self, msg: Odometry) -> None:
         try:
@@ -118,18 +129,17 @@ class FilterNode(ComposableNode):
             dt = (newest[0] - previous[0]) * 1e-9
             (vx, vy, vz), (ux, uy, uz) = newest[1], previous[1]
             acceleration = ((vx - ux) / dt, (vy - uy) / dt, (vz - uz) / dt)
-        self._answer(pending[0], pending[1], acceleration)
-
-    def _answer(
-        self, raw: conversions.ImuValues, frame_id: str, acceleration: tuple[float, float, float] | None
-    ) -> None:
+        raw, frame_id = pending
         dt = 0.0 if self.last_ns is None else (raw.stamp_ns - self.last_ns) * 1e-9
-        if acceleration is None:
+        if acceleration is None:  # the first sample: nothing to take out yet
             attitude = self.filter.update(raw.angular_velocity, raw.linear_acceleration, dt)
         else:
             attitude = self.filter.update(
                 raw.angular_velocity, raw.linear_acceleration, dt, world_acceleration=acceleration
             )
+        self._publish(raw, frame_id, attitude)
+
+    def _publish(self, raw: conversions.ImuValues, frame_id: str, attitude: Attitude) -> None:
         out = conversions.imu_msg(
             stamp_ns=raw.stamp_ns,
             angular_velocity=raw.angular_velocity,

@@ -77,6 +77,7 @@ def load_mission(
         roll=(),
         pitch=(),
         yaw=(),
+        source=str(waypoints),  # what a refusal names: the reference's file, not the initial state's
     )
 
 
