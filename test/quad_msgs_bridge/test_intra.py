@@ -427,7 +427,7 @@ def test_full_collections_wait_for_the_end_of_the_block() -> None:
     before = gc.get_threshold()
     with full_collections_deferred():
         young, middle, old = gc.get_threshold()
-        assert (young, middle) == before[:2] and old >= 10**9
+        assert young == max(before[0], 10_000) and middle == before[1] and old >= 10**9
     assert gc.get_threshold() == before
     with pytest.raises(RuntimeError, match=r"^inside$"), full_collections_deferred():
         raise RuntimeError("inside")

@@ -8,7 +8,13 @@ whenever a quarter as many objects again have survived into the oldest
 generation: measured, eight collections took 0.76 s of a 5.2 s run of 16
 vehicles. Those messages are freed by their reference counts when the history
 drops them; they hold no cycles. So during the run only the young generations
-are collected, as usual, and the full collection waits until the end.
+are collected, and the full collection waits until the end.
+
+The youngest generation is collected after 10000 new objects rather than CPython's 700: a
+step allocates a few hundred (a mission's reference message alone is 19 nested objects), and
+the messages freed by their reference counts leave the list before any collection sees them.
+Measured on the circle: trajectory_node, the largest allocator, 37-42 us per step with 700,
+29-30 us with 10000; the other nodes the same.
 """
 
 from __future__ import annotations
@@ -19,13 +25,16 @@ from contextlib import contextmanager
 
 # A third threshold no run reaches: full collections only when asked for.
 NEVER = 1_000_000_000
+# New objects between two collections of the youngest generation during a run.
+YOUNG = 10_000
 
 
 @contextmanager
 def full_collections_deferred() -> Iterator[None]:
-    """Within the block, no automatic full collection; after it, the thresholds as they were and one."""
+    """Within the block, rarer young collections and no automatic full one; after it, the thresholds as
+    they were and one full collection."""
     before = gc.get_threshold()
-    gc.set_threshold(before[0], before[1], NEVER)
+    gc.set_threshold(max(before[0], YOUNG), before[1], NEVER)
     try:
         yield
     finally:
