@@ -419,16 +419,26 @@ def test_once_a_reader_outside_listened_dds_gets_every_message(graph: Graph, out
     assert late == list(range(11))
 
 
-def test_full_collections_wait_for_the_end_of_the_block() -> None:
+def test_collections_wait_for_the_end_of_the_block() -> None:
     import gc
 
-    from quad_msgs_bridge.intra import full_collections_deferred
+    from quad_msgs_bridge.intra import collections_deferred
 
-    before = gc.get_threshold()
-    with full_collections_deferred():
-        young, middle, old = gc.get_threshold()
-        assert young == max(before[0], 10_000) and middle == before[1] and old >= 10**9
-    assert gc.get_threshold() == before
-    with pytest.raises(RuntimeError, match=r"^inside$"), full_collections_deferred():
+    assert gc.isenabled()
+    with collections_deferred():
+        assert not gc.isenabled()
+        a: list[object] = []
+        a.append(a)  # a cycle made inside the block ...
+        del a
+    assert gc.isenabled()
+    assert gc.collect() == 0  # ... is collected as the block ends
+    with pytest.raises(RuntimeError, match=r"^inside$"), collections_deferred():
         raise RuntimeError("inside")
-    assert gc.get_threshold() == before
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with collections_deferred():
+            pass
+        assert not gc.isenabled()  # a collector someone else turned off stays off
+    finally:
+        gc.enable()

@@ -12,7 +12,7 @@ Usage, for nodes composed into one process::
 See docs/intra-process.md.
 """
 
-from .collection import full_collections_deferred
+from .collection import collections_deferred
 from .endpoints import IntraPublisher, LocalSubscription
 from .executor import IntraProcessExecutor, events_executor
 from .manager import IntraProcess, IntraProcessError, NodeCost
@@ -26,6 +26,6 @@ __all__ = [
     "IntraPublisher",
     "LocalSubscription",
     "NodeCost",
+    "collections_deferred",
     "events_executor",
-    "full_collections_deferred",
 ]

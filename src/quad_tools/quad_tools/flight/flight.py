@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from quad_controller.trajectory_spec import Tracking
 from quad_msgs_bridge import contract
-from quad_msgs_bridge.intra import IntraProcess, IntraProcessExecutor, full_collections_deferred
+from quad_msgs_bridge.intra import IntraProcess, IntraProcessExecutor, collections_deferred
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
     EXIT_OK,
@@ -366,7 +366,7 @@ def _fly_composed(
 
     timer = monitor.create_timer(0.5, report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
     try:
-        with ComposedGraph(specs, executor) as graph, full_collections_deferred():
+        with ComposedGraph(specs, executor) as graph, collections_deferred():
             result = graph.run(ctrl_c.event)
             outcome.node_codes = {spec.key: 0 for spec in specs}
             outcome.node_codes["sim_node"] = result.code
