@@ -65,7 +65,9 @@ def write(tmp_path: Path, data: object, name: str = "scn.yaml") -> Path:
 def test_a_circle_section_is_its_circle() -> None:
     c = reference_from_mapping(CIRCLE, where="w", duration=20.0, base=None)
     assert isinstance(c, PeriodicCurve)
-    assert (c.rate, c.ramp, c.duration, c.yaw) == (pytest.approx(-1.0 / 1.5), 2.0, 20.0, pytest.approx(math.pi / 2))
+    # It goes round for as long as the flight lasts, not just the scenario's 20 s (fly --duration may be longer).
+    assert (c.rate, c.ramp, c.duration, c.yaw) == (pytest.approx(-1.0 / 1.5), 2.0, math.inf, pytest.approx(math.pi / 2))
+    assert c.at(25.0).velocity != (0.0, 0.0, 0.0)
     assert c.at(0.0).position == pytest.approx((2.5, -1.0, 1.5))  # centre + radius in x, in m from cm
     assert c.at(10.0).position[2] == 1.5
     assert math.dist(c.at(10.0).position[:2], (1.0, -1.0)) == pytest.approx(1.5)
@@ -73,7 +75,7 @@ def test_a_circle_section_is_its_circle() -> None:
 
 def test_a_figure8_section_is_its_figure_eight() -> None:
     e = reference_from_mapping(EIGHT, where="w", duration=25.0, base=None)
-    assert isinstance(e, PeriodicCurve) and e.duration == 25.0 and e.yaw == 0.0
+    assert isinstance(e, PeriodicCurve) and e.duration == math.inf and e.yaw == 0.0
     assert e.at(0.0).position == (0.0, 0.0, 1.5)
 
 

@@ -56,7 +56,7 @@ class Reference(Protocol):
 
     @property
     def duration(self) -> float:
-        """s: how long the reference moves; after it, ``at`` holds its last point."""
+        """s: how long the reference moves (inf: as long as the flight); after it, ``at`` holds its last point."""
         ...
 
     def at(self, t: float) -> ReferencePoint:

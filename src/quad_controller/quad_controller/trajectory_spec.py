@@ -140,6 +140,9 @@ def _points(node: Any, where: str) -> list[tuple[float, float, float]]:
 def _periodic(kind: str, body: Mapping[str, Any], where: str, yaw: float, duration: float | None) -> PeriodicCurve:
     if duration is None:
         raise ConfigError(f"{where}: a {kind} needs the scenario's duration")
+    # The curve goes round for as long as the flight lasts (fly --duration may make it longer than
+    # the scenario's): a reference that stopped dead at the scenario's end would be a step in speed.
+    duration = math.inf
     center = _vector(body["center"], 2, f"{where}.center")
     altitude = _altitude(body["altitude"], f"{where}.altitude")
     speed = _number(body["speed"], "velocity", f"{where}.speed", positive=True)
