@@ -50,7 +50,9 @@ class Track(Node):
         self.reference: conversions.TrajectoryValues | None = None
         self.control = control
         self.pub = self.create_publisher(contract.SETPOINT.msg_type, contract.SETPOINT.name, contract.SETPOINT.qos)
-        self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, self._on_odom, contract.ODOM.qos)
+        # Transient local, as an observer: the simulator may see this reader before it takes data,
+        # and a volatile one could miss step 0 when the other nodes answer it at once.
+        self.create_subscription(contract.ODOM.msg_type, contract.ODOM.name, self._on_odom, contract.OBSERVER)
         self.create_subscription(
             contract.TRAJECTORY.msg_type, contract.TRAJECTORY.name, self._on_reference, contract.TRAJECTORY.qos
         )
