@@ -14,7 +14,7 @@ BENCH_ARGS ?=
 # DDS stays on loopback unless the caller chose otherwise (docs/design.md pitfall 10).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup fly test check bench lint typecheck pytest clean
+.PHONY: setup browser fly test check bench lint typecheck pytest clean
 
 setup: $(WS_STAMP)
 
@@ -46,7 +46,12 @@ lint: setup
 typecheck: setup
 	$(BIN)/mypy
 
-pytest: setup
+# The live view's test opens it in a real browser: Debian's headless Chromium, installed as
+# root when it is missing (a fresh CI machine has apt-get and no browser).
+browser:
+	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+pytest: setup browser
 	$(BIN)/pytest $(PYTEST_ARGS)
 
 test: lint typecheck pytest
