@@ -185,3 +185,25 @@ def test_any_diagnostic_array(keys: list[tuple[str, str]], level: bytes, name: s
     status = DiagnosticStatus(level=level, name=name, message=name, hardware_id="")
     status.values = [KeyValue(key=k, value=v) for k, v in keys]
     assert_wire_bytes(DiagnosticArray(status=[status] * len(keys)))
+
+
+def test_clock_ns_reads_a_serialized_clock() -> None:
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from quad_msgs_bridge.cdr import clock_ns
+
+    msg = Clock()
+    msg.clock.sec, msg.clock.nanosec = 6, 2_000_000
+    assert clock_ns(serialize_message(msg)) == 6_002_000_000
+    assert clock_ns(memoryview(serialize_message(msg))) == 6_002_000_000
+
+
+@pytest.mark.parametrize(
+    "data", [b"", b"\x00\x01\x00\x00\x01", b"\x00\x00\x00\x00" + bytes(8)], ids=["empty", "short", "big-endian"]
+)
+def test_clock_ns_refuses_what_is_not_a_little_endian_clock(data: bytes) -> None:
+    from quad_msgs_bridge.cdr import clock_ns
+
+    with pytest.raises(ValueError, match="not a little-endian CDR Clock"):
+        clock_ns(data)

@@ -328,3 +328,18 @@ class _Generator:
             self.emit("buf += _Z[:-(len(buf) - 4) % 4]")
             self.emit(f"buf += _strings.get({element}) or _string({element})")
         self.indent -= 1
+
+
+_TIME = struct.Struct("<iI")
+
+
+def clock_ns(data: bytes | memoryview) -> int:
+    """The time of a serialized rosgraph_msgs/Clock (or builtin_interfaces/Time), in ns.
+
+    Little endian only, as every DDS this project meets writes it (ENCAPSULATION); a
+    big-endian or truncated payload raises ValueError rather than reading a wrong time.
+    """
+    if len(data) < 12 or bytes(data[:2]) != ENCAPSULATION[:2]:
+        raise ValueError(f"not a little-endian CDR Clock of 12 bytes or more: {bytes(data[:16])!r}")
+    sec, nanosec = _TIME.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec

@@ -14,6 +14,7 @@ rosbag2's, so its counts equal the publishers' published counts.
 
 from __future__ import annotations
 
+import enum
 import sys
 import threading
 import time
@@ -35,6 +36,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
 from quad_msgs_bridge import contract
+from quad_msgs_bridge.cdr import clock_ns
 from quad_tools.cli.nodehelper import message_type
 
 from .mcap_append import Appender
@@ -108,6 +110,17 @@ def adapted_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
     )
 
 
+class LogTime(enum.Enum):
+    """What a message's log time in the bag is."""
+
+    RECEIPT = "receipt"  # the node's clock at receipt: wall time, or ROS time with use_sim_time
+    # The newest /clock this recorder has received, as `ros2 bag record --use-sim-time` stamps:
+    # the bag then lasts as long as the flight in sim time and plays at its pace. Tracked from
+    # the /clock bytes themselves, not through the node's time source, so a message is never
+    # stamped with a time older than the /clock the recorder already wrote.
+    SIM = "sim"
+
+
 @dataclass
 class _Topic:
     name: str
@@ -128,8 +141,10 @@ class Recorder:
     ``poll_topics()``; with ``discovery_period`` (seconds, the default 0.1) a
     steady-clock timer on the node calls it, with None the owner does.
 
-    The bag timestamp of a message is ``node``'s clock at receipt: wall time, or
-    ROS time with use_sim_time. Callbacks and ``close()`` may run in different
+    The bag timestamp of a message is ``node``'s clock at receipt (wall time, or ROS
+    time with use_sim_time), or with ``log_time=LogTime.SIM`` the newest /clock the
+    recorder received (0 before the first; /clock is then subscribed even when it is
+    not recorded). Callbacks and ``close()`` may run in different
     threads. ``close()`` flushes and writes metadata.yaml; it is idempotent.
     """
 
@@ -142,8 +157,12 @@ class Recorder:
         exclude: Sequence[str] = DEFAULT_EXCLUDE,
         discovery_period: float | None = DISCOVERY_PERIOD,
         log: Callable[[str], None] | None = _stderr,
+        log_time: LogTime = LogTime.RECEIPT,
     ) -> None:
         self.node = node
+        self.log_time = log_time
+        self._sim_ns = 0  # LogTime.SIM: the newest /clock received
+        self._stamp_now = self._sim_stamp if log_time is LogTime.SIM else self._receipt_stamp
         self.out_dir = Path(out_dir)
         self.wanted = None if topics is None else {node.resolve_topic_name(t) for t in topics}
         self.exclude = {node.resolve_topic_name(t) for t in exclude}
@@ -163,6 +182,14 @@ class Recorder:
         self._wall_stamps = self._wall_clock()
 
         self._timer: Timer | None = None
+        self._clock_only: Subscription | None = None
+        clock_name = node.resolve_topic_name(contract.CLOCK.name)
+        if log_time is LogTime.SIM and (clock_name in self.exclude or (self.wanted and clock_name not in self.wanted)):
+            # Not recorded, but the stamps need it.
+            self._clock_only = node.create_subscription(
+                contract.CLOCK.msg_type, clock_name, self._on_clock, contract.OBSERVER, raw=True
+            )
+        self._clock_name = clock_name
         self.poll_topics()
         if discovery_period is not None:
             self._timer = node.create_timer(
@@ -234,8 +261,16 @@ class Recorder:
             )
             self.counts[name] = 0
 
-        def on_message(data: bytes) -> None:
-            self._write(name, connection, data)
+        if self.log_time is LogTime.SIM and name == self._clock_name:
+
+            def on_message(data: bytes) -> None:
+                self._on_clock(data)
+                self._write(name, connection, data)
+
+        else:
+
+            def on_message(data: bytes) -> None:
+                self._write(name, connection, data)
 
         subscription = self.node.create_subscription(cls, name, on_message, adapted_qos(offered), raw=True)
         self._topics[name] = _Topic(name, msgtype, connection, subscription)
@@ -255,8 +290,24 @@ class Recorder:
             return True
         return clock.clock_type == ClockType.ROS_TIME and not clock.ros_time_is_active  # type: ignore[attr-defined]
 
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            now = clock_ns(data)
+        except ValueError as exc:
+            self._say(f"/clock: {exc}; log times not advanced")
+            return
+        # A re-sent step (the simulator's start-up) repeats an older time: never go back.
+        if now > self._sim_ns:
+            self._sim_ns = now
+
+    def _sim_stamp(self) -> int:
+        return self._sim_ns
+
+    def _receipt_stamp(self) -> int:
+        return time.time_ns() if self._wall_stamps else self._clock.now().nanoseconds
+
     def _write(self, name: str, connection: Any, data: bytes) -> None:
-        stamp = time.time_ns() if self._wall_stamps else self._clock.now().nanoseconds
+        stamp = self._stamp_now()
         with self._lock:
             if self._closed:
                 return
@@ -295,6 +346,9 @@ class Recorder:
             self._timer = None
         for topic in self._topics.values():
             self.node.destroy_subscription(topic.subscription)
+        if self._clock_only is not None:
+            self.node.destroy_subscription(self._clock_only)
+            self._clock_only = None
 
     def __enter__(self) -> Recorder:
         return self

@@ -36,7 +36,7 @@ from quad_msgs_bridge.runtime import (
     make_executor,
 )
 from quad_sim.node.sim_vehicle import vehicle_namespaces
-from quad_tools.bag.recorder import Recorder
+from quad_tools.bag.recorder import LogTime, Recorder
 from quad_tools.errors import CliError
 
 from .composed import ComposedGraph, write_params_file
@@ -141,7 +141,7 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         executor = IntraProcessExecutor(executor)
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
-    recorder = None if not plan.record else Recorder(monitor, out / "bag", log=None)
+    recorder = None if not plan.record else Recorder(monitor, out / "bag", log=None, log_time=LogTime.SIM)
 
     def received() -> int:
         return monitor.received + (recorder.message_count if recorder is not None else 0)

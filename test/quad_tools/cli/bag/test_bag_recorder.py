@@ -21,7 +21,7 @@ from rosharness import RosHarness, wait_for
 
 from quad_controller.scenario import load_scenario
 from quad_msgs_bridge.paths import resolve
-from quad_tools.bag.recorder import Recorder, schema_for
+from quad_tools.bag.recorder import LogTime, Recorder, schema_for
 from quad_tools.flight.graph import Graph, NodeSpec
 
 N = 200  # per topic; below the publishers' depth of 1000, so transient-local covers any discovery delay
@@ -83,6 +83,38 @@ def test_round_trip_in_process(ros: RosHarness, tmp_path: Path) -> None:
     topics = check_metadata(bag, back.counts)
     qos = topics["/odom"]["topic_metadata"]["offered_qos_profiles"]  # type: ignore[index]
     assert qos[0]["reliability"] == "reliable" and qos[0]["durability"] == "transient_local"
+
+
+@pytest.mark.parametrize("record_clock", [True, False], ids=["clock-recorded", "clock-not-recorded"])
+def test_sim_time_log_times_follow_clock(ros: RosHarness, tmp_path: Path, record_clock: bool) -> None:
+    recorder_node = ros.add(lambda ctx: Node("bag_test_recorder_sim", context=ctx))
+    pub = ros.add(lambda ctx: KnownPublisher(ctx, name="bag_test_pub_sim"))
+    assert isinstance(pub, KnownPublisher)
+    bag = tmp_path / "sim"
+    topics = list(KNOWN) if record_clock else ["/odom"]
+    recorder = Recorder(recorder_node, bag, topics=topics, log=None, log_time=LogTime.SIM)
+    try:
+        wait_for(lambda: set(recorder.topics) == set(topics), timeout=30, what="the recorder to subscribe")
+        # /clock is subscribed either way: for the stamps, if not to record it.
+        wait_for(
+            lambda: all(pub.pubs[t].get_subscription_count() >= 1 for t in ("/odom", "/clock")),
+            timeout=30,
+            what="the recorder's subscriptions to match",
+        )
+        for i in range(N):
+            pub.publish_step(i)  # /odom i, then /clock i (KNOWN's order)
+        want = {t: pub.sent[t] for t in topics}
+        wait_for(lambda: recorder.counts == want, timeout=60, what=f"{want} recorded, have {recorder.counts}")
+    finally:
+        recorder.close()
+    back = read_mcap(bag / "sim.mcap", decode=["/odom"])
+    step = 2_000_000  # bagsupport.clock(i) is i steps of 2 ms
+    # Sim time, not wall time: the bag lasts N - 1 steps and never runs ahead of /clock.
+    assert max(back.log_times) <= (N - 1) * step
+    assert max(back.log_times) >= (N - 2) * step
+    assert back.log_times == sorted(back.log_times)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["starting_time"]["nanoseconds_since_epoch"] < step * N
 
 
 def test_adapts_to_a_best_effort_volatile_publisher(ros: RosHarness, tmp_path: Path) -> None:
@@ -172,7 +204,8 @@ def published_counts(log: str) -> dict[str, int]:
 def test_records_a_lockstep_run(ros: RosHarness, tmp_path: Path) -> None:
     recorder_node = ros.add(lambda ctx: Node("bag_test_lockstep_recorder", context=ctx))
     bag = tmp_path / "run"
-    recorder = Recorder(recorder_node, bag, log=None)  # all topics, as `bag record -a`
+    # All topics, as `bag record -a --use-sim-time`, and so fly's recorder.
+    recorder = Recorder(recorder_node, bag, log=None, log_time=LogTime.SIM)
     try:
         with lockstep_graph(tmp_path / "logs", 1.0) as graph:
             sim = graph.get("sim_node")
@@ -195,3 +228,5 @@ def test_records_a_lockstep_run(ros: RosHarness, tmp_path: Path) -> None:
     for topic in ("/imu/data", "/setpoint", "/command/motor_speed"):
         assert back.counts.get(topic, 0) >= 500, (topic, back.counts)
     assert back.log_times == sorted(back.log_times)
+    # Sim time: the bag spans the run's 1 s of sim time, not the wall time it took.
+    assert (back.log_times[0], back.log_times[-1]) == (0, 1_000_000_000)

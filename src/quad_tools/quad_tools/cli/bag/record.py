@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-a", "--all", action="store_true", help="record every topic (except /rosout, ...)")
     parser.add_argument("-o", "--output", type=Path, metavar="DIR", help="bag directory (default rosbag2_<time>)")
     parser.add_argument(
-        "--use-sim-time", action="store_true", help="stamp messages with ROS time from /clock, not wall time"
+        "--use-sim-time", action="store_true", help="stamp messages with the newest /clock, not wall time"
     )
     parser.add_argument("-x", "--exclude", nargs="+", default=[], metavar="TOPIC", help="topics not to record with -a")
 
@@ -61,7 +61,7 @@ def main(args: argparse.Namespace) -> int:
     if not out.parent.is_dir():
         raise CliError(f"cannot create {out}: {out.parent} is not a directory")
 
-    from quad_tools.bag.recorder import DEFAULT_EXCLUDE, Recorder
+    from quad_tools.bag.recorder import DEFAULT_EXCLUDE, LogTime, Recorder
 
     from ..nodehelper import cli_node
 
@@ -71,6 +71,7 @@ def main(args: argparse.Namespace) -> int:
             out,
             topics=None if args.all else args.topics,
             exclude=(*DEFAULT_EXCLUDE, *args.exclude),
+            log_time=LogTime.SIM if args.use_sim_time else LogTime.RECEIPT,
         )
         try:
             print(f"Recording to '{out}'. Press Ctrl-C to stop.", file=sys.stderr, flush=True)
