@@ -53,6 +53,27 @@ def quaternion_to_euler(q: Sequence[float] | np.ndarray) -> tuple[float, float, 
     return roll, pitch, yaw
 
 
+def matrix_to_quaternion(r: np.ndarray) -> Quat:
+    """Quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd's method: the largest
+    diagonal term picks the formula, so no branch divides by a small number)."""
+    m = np.asarray(r, dtype=float)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > max(m[0, 0], m[1, 1], m[2, 2]):
+        w = 0.5 * math.sqrt(1.0 + trace)
+        x, y, z = (m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w)
+    elif m[0, 0] >= m[1, 1] and m[0, 0] >= m[2, 2]:
+        x = 0.5 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        w, y, z = (m[2, 1] - m[1, 2]) / (4 * x), (m[0, 1] + m[1, 0]) / (4 * x), (m[0, 2] + m[2, 0]) / (4 * x)
+    elif m[1, 1] >= m[2, 2]:
+        y = 0.5 * math.sqrt(1.0 - m[0, 0] + m[1, 1] - m[2, 2])
+        w, x, z = (m[0, 2] - m[2, 0]) / (4 * y), (m[0, 1] + m[1, 0]) / (4 * y), (m[1, 2] + m[2, 1]) / (4 * y)
+    else:
+        z = 0.5 * math.sqrt(1.0 - m[0, 0] - m[1, 1] + m[2, 2])
+        w, x, y = (m[1, 0] - m[0, 1]) / (4 * z), (m[0, 2] + m[2, 0]) / (4 * z), (m[1, 2] + m[2, 1]) / (4 * z)
+    sign = -1.0 if w < 0.0 else 1.0
+    return (float(sign * x), float(sign * y), float(sign * z), float(sign * w))
+
+
 def euler_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Rotation matrix body -> world, Rz(yaw) Ry(pitch) Rx(roll)."""
     cr, sr = math.cos(roll), math.sin(roll)
