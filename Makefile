@@ -7,6 +7,9 @@ BIN    := $(VENV)/bin
 PKGS   := src/quad_msgs_bridge src/quad_sim src/quad_controller src/quad_tools
 VENV_STAMP := $(VENV)/.installed
 WS_STAMP   := ros_ws/install/.built
+TF2_MSGS   := src/tf2_msgs
+TF2_STAMP  := $(VENV)/.tf2_msgs
+TF2_BUILD  := $(VENV)/build/tf2_msgs
 FLY_ARGS   ?=
 PYTEST_ARGS ?=
 BENCH_ARGS ?=
@@ -16,13 +19,26 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: setup browser fly test check bench lint typecheck pytest clean
 
-setup: $(WS_STAMP)
+setup: $(WS_STAMP) $(TF2_STAMP)
 
 $(VENV_STAMP): requirements.txt $(addsuffix /setup.py,$(PKGS))
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation $(addprefix -e ,$(PKGS))
+	touch $@
+
+# tf2_msgs (TFMessage of /tf and /tf_static) has no wheel: built from src/tf2_msgs with the
+# Jazzy wheels' ament_cmake and rosidl, and installed into .venv/ beside geometry_msgs, where
+# the venv's Python imports it and rclpy finds its typesupport libraries (.venv/lib). About
+# 15 s on two cores. Plain CMake, not colcon: colcon would install it into ros_ws/install.
+$(TF2_STAMP): $(VENV_STAMP) $(TF2_MSGS)/package.xml $(TF2_MSGS)/CMakeLists.txt $(wildcard $(TF2_MSGS)/msg/*.msg)
+	rm -rf $(TF2_BUILD) && mkdir -p $(TF2_BUILD)
+	{ $(BIN)/cmake -S $(TF2_MSGS) -B $(TF2_BUILD) -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
+		-DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) -DCMAKE_PREFIX_PATH=$(abspath $(VENV)) \
+		-DPython3_EXECUTABLE=$(abspath $(BIN))/python \
+	  && $(BIN)/cmake --build $(TF2_BUILD) --parallel 2 && $(BIN)/cmake --install $(TF2_BUILD); } \
+		> $(TF2_BUILD).log 2>&1 || { tail -n 40 $(TF2_BUILD).log; exit 1; }
 	touch $@
 
 # --symlink-install: the built packages point at src/, so editing Python needs
