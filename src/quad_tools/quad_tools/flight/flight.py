@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import rclpy
 from rclpy.clock import Clock as RosClock
@@ -38,6 +39,7 @@ from quad_msgs_bridge.runtime import (
 from quad_sim.node.sim_vehicle import vehicle_namespaces
 from quad_tools.bag.recorder import LogTime, Recorder
 from quad_tools.errors import CliError
+from quad_tools.view.plan import ViewPlan
 
 from .composed import ComposedGraph, write_params_file
 from .diagnose import CHAIN, MISSION_CHAIN, Stall, find_stall, unseen_answer
@@ -47,6 +49,9 @@ from .monitor import Monitor
 from .pace import Pace, falling_behind
 from .step_split import logged_split, step_split
 from .summary import Summary, summarize, summary_lines
+
+if TYPE_CHECKING:
+    from quad_tools.view.live import LiveView
 
 SENSOR_RATE = 500.0
 STARTUP = "startup_timeout"  # summary.json's status when the run could not start
@@ -78,6 +83,7 @@ class FlightPlan:
     startup_timeout: float = 30.0  # wall s for every node to appear (the simulator's own bound)
     on_timeout: str = "stop"  # the simulator's policy, named in a stall's message
     tracking: Tracking | None = None  # a mission: how its tracking is scored (summary.json)
+    view: ViewPlan | None = None  # --view: the live view's ports (view.rrd in out/)
 
     def __post_init__(self) -> None:
         if self.layout is Layout.ISOLATED and not self.intra_process:
@@ -142,6 +148,7 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
     recorder = None if not plan.record else Recorder(monitor, out / "bag", log=None, log_time=LogTime.SIM)
+    view = None if plan.view is None else _live_view(monitor, plan, plan.view)
 
     def received() -> int:
         return monitor.received + (recorder.message_count if recorder is not None else 0)
@@ -172,6 +179,8 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
             outcome.interrupted = True
         if recorder is not None:
             recorder.close()
+        if view is not None:
+            view.close()
         executor.remove_node(monitor)
         monitor.destroy_node()
         # Without it an EventsExecutor's native threads outlive the run: in a process that flies
@@ -224,6 +233,10 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         print(f"summary: {out / 'summary.json'}", flush=True)
     if recorder is not None and plan.plot and "summary_error" not in data:
         _plot(out, plan)
+    if view is not None:
+        _serve_view(
+            view, plan.view.linger if plan.view else None, ctrl_c, linger=not (outcome.interrupted or ctrl_c.requested)
+        )
     if outcome.interrupted or ctrl_c.requested:  # the latter: a Ctrl-C while drawing the figures
         return 130
     if outcome.failure is not None:
@@ -231,6 +244,37 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
     if outcome.stall is not None:
         raise CliError(f"{outcome.stall.describe()}; the run went on with on_timeout={plan.on_timeout}", 3)
     return 0
+
+
+def _live_view(monitor: Monitor, plan: FlightPlan, view: ViewPlan) -> LiveView:
+    """The live view on the monitor node (the recorder's too), with the flight's own vehicle file."""
+    from quad_msgs_bridge.paths import default_vehicle
+    from quad_msgs_bridge.vehicle import load_vehicle
+    from quad_tools.view.live import LiveView
+
+    params_file = str(plan.specs[0].parameters.get("params_file") or default_vehicle())
+    return LiveView(
+        monitor,
+        namespaces=vehicle_namespaces(plan.vehicles),
+        vehicle=load_vehicle(params_file),
+        rrd=plan.out / "view.rrd",
+        web_port=view.web_port,
+        grpc_port=view.grpc_port,
+    )
+
+
+def _serve_view(view: LiveView, seconds: float | None, ctrl_c: CtrlC, *, linger: bool) -> None:
+    """After the flight: serve what was drawn until Ctrl-C (or ``seconds``, --view-linger), then stop the servers."""
+    try:
+        if linger:
+            print(f"live view: {view.url} (Ctrl-C to stop)", flush=True)
+            deadline = None if seconds is None else time.monotonic() + seconds
+            while not ctrl_c.requested and (deadline is None or time.monotonic() < deadline):
+                time.sleep(0.1)
+            ctrl_c.requested = False  # that Ctrl-C ended the view, not the flight
+            ctrl_c.event.clear()
+    finally:
+        view.shutdown()
 
 
 def _plot(out: Path, plan: FlightPlan) -> None:

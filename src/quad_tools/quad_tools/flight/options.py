@@ -27,6 +27,8 @@ from quad_sim.sensors.camera_config import check_camera_rate
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.formation import Formation, formation_positions
 from quad_tools.errors import CliError
+from quad_tools.netports import port_number
+from quad_tools.view.plan import GRPC_PORT, WEB_PORT, ViewPlan
 
 from . import missions
 from .flight import SENSOR_RATE, FlightPlan, Layout, fly
@@ -191,7 +193,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="vehicle i's altitude setpoints are raised by i * DZ m (default 0), so each flies its own scenario",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line")
+    _add_view_arguments(parser)
     missions.add_arguments(parser, _positive_float)
+
+
+def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
+    view = parser.add_argument_group("live view (docs/live-view.md)")
+    view.add_argument(
+        "--view", action="store_true", help="draw the flight live in the browser (Rerun), and serve it until Ctrl-C"
+    )
+    view.add_argument("--web-port", type=port_number, default=WEB_PORT, help=f"the page's port (default {WEB_PORT})")
+    view.add_argument(
+        "--grpc-port", type=port_number, default=GRPC_PORT, help=f"the recording's gRPC port (default {GRPC_PORT})"
+    )
+    view.add_argument(
+        "--view-linger",
+        type=_non_negative_float,
+        default=None,
+        metavar="S",
+        help="serve the view S wall seconds after the flight, then exit (default: until Ctrl-C)",
+    )
+
+
+def _view_plan(args: argparse.Namespace) -> ViewPlan | None:
+    """--view's ports, checked free now: a taken port is one line before anything starts."""
+    if not args.view:
+        return None
+    from quad_tools.view.server import check_ports
+
+    check_ports(args.web_port, args.grpc_port)
+    return ViewPlan(args.web_port, args.grpc_port, args.view_linger)
 
 
 def graph_specs(
@@ -317,6 +348,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         startup_timeout=args.startup_timeout,
         on_timeout=args.on_timeout,
         tracking=scenario.tracking,
+        view=_view_plan(args),
     )
     return plan
 
