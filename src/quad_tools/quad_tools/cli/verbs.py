@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from types import ModuleType
 
 from . import bench, fly, plot, render, run, sweep, tune, validate
+from . import view as view_verb
 from .bag import info as bag_info
 from .bag import play as bag_play
 from .bag import record as bag_record
@@ -82,6 +83,7 @@ VERBS: tuple[Verb, ...] = (
     ),
     _leaf("plot", plot.HELP, plot),
     _leaf("render", render.HELP, render),
+    _leaf("view", view_verb.HELP, view_verb),
 )
 
 

@@ -69,14 +69,10 @@ class WebServer:
         self._thread.join()
 
 
-def attach_sinks(
-    rec: rr.RecordingStream, rrd: Path, *, serve: bool, host: str, web_port: int, grpc_port: int
-) -> WebServer | None:
-    """Give ``rec`` its sinks: the .rrd file, and when serving the gRPC server; start the page's server."""
-    rrd.parent.mkdir(parents=True, exist_ok=True)
-    if not serve:
-        rec.set_sinks(rr.FileSink(str(rrd)))
-        return None
+def serve_recording(
+    rec: rr.RecordingStream, rrd: Path | None, *, host: str, web_port: int, grpc_port: int
+) -> WebServer:
+    """Serve ``rec`` (its gRPC server and the page), with the .rrd file beside it unless ``rrd`` is None."""
     web = WebServer(host, web_port)  # first: it is the one whose failure leaves nothing to undo
     try:
         grpc = rr.GrpcServerSink(
@@ -85,8 +81,23 @@ def attach_sinks(
             server_memory_limit=MEMORY_LIMIT,
             cors_allow_origin=[f"http://{host}:{web_port}"],
         )
-        rec.set_sinks(grpc, rr.FileSink(str(rrd)))
+        if rrd is None:
+            rec.set_sinks(grpc)
+        else:
+            rrd.parent.mkdir(parents=True, exist_ok=True)
+            rec.set_sinks(grpc, rr.FileSink(str(rrd)))
     except (RuntimeError, ValueError) as exc:
         web.stop()
         raise CliError(f"{GRPC}: cannot serve on {host}:{grpc_port}: {exc}") from None
     return web
+
+
+def attach_sinks(
+    rec: rr.RecordingStream, rrd: Path, *, serve: bool, host: str, web_port: int, grpc_port: int
+) -> WebServer | None:
+    """Give ``rec`` its sinks: the .rrd file, and when serving the gRPC server; start the page's server."""
+    if not serve:
+        rrd.parent.mkdir(parents=True, exist_ok=True)
+        rec.set_sinks(rr.FileSink(str(rrd)))
+        return None
+    return serve_recording(rec, rrd, host=host, web_port=web_port, grpc_port=grpc_port)
