@@ -218,3 +218,57 @@ def test_with_two_vehicles_each_publishes_its_own_view_under_its_namespace(tmp_p
     assert a[0] != b[0]  # a metre apart, each sees the world from where it is
     for ns in ("quad0", "quad1"):  # and fly draws each vehicle's contact sheet with its figures
         assert (tmp_path / ns / "camera_contact_sheet.png").stat().st_size > 0
+
+
+# --- tf: where a ROS viewer puts the camera --------------------------------------------------------
+
+
+def _transform(t: Any) -> np.ndarray:
+    from quad_sim.state import rotation_matrix
+
+    m = np.eye(4)
+    q = t.rotation
+    m[:3, :3] = rotation_matrix(np.array([q.x, q.y, q.z, q.w]))
+    m[:3, 3] = [t.translation.x, t.translation.y, t.translation.z]
+    return m
+
+
+def test_tf_from_the_bag_puts_the_camera_where_the_simulator_renders_from(flights: dict[str, Recorded]) -> None:
+    """Compose odom -> base_link (/tf, per step) -> camera_link -> camera_optical (/tf_static), as tf2
+    would, from what the bag holds; it must be the pose the simulator rendered each frame from."""
+    import xml.etree.ElementTree as ET
+
+    rec = flights["first"]
+    params = load_sensors(resolve("sensors", "camera")).camera
+    static: dict[str, tuple[str, np.ndarray]] = {}
+    moving: dict[int, np.ndarray] = {}
+    description = ""
+    with AnyReader([rec.bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic not in ("/tf", "/tf_static", "/robot_description"):
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == "/robot_description":
+                description = msg.data
+                continue
+            for t in msg.transforms:
+                if conn.topic == "/tf_static":
+                    static[t.child_frame_id] = (t.header.frame_id, _transform(t.transform))
+                else:
+                    assert (t.header.frame_id, t.child_frame_id) == ("odom", "base_link")
+                    moving[stamp_ns(t)] = _transform(t.transform)
+    assert set(moving) == set(rec.odom)  # one transform per step, stamped with the step
+    assert {"imu_link", "gps_link", "rotor_0", "rotor_3", "camera_link", "camera_optical"} <= set(static)
+    assert static["camera_optical"][0] == "camera_link" and static["camera_link"][0] == "base_link"
+    base_to_optical = static["camera_link"][1] @ static["camera_optical"][1]
+    for t in sorted(rec.rgb):
+        position, orientation = rec.odom[t]
+        assert moving[t][:3, 3] == pytest.approx(position, abs=0.0)  # /tf is odom's pose, bit for bit
+        world = moving[t] @ base_to_optical
+        want = optical_pose(position, orientation, params)
+        assert world[:3, 3] == pytest.approx(want.position, abs=1e-12)
+        assert world[:3, :3] == pytest.approx(want.rotation, abs=1e-12)
+    # robot_description has the same camera joint as /tf_static.
+    joint = next(j for j in ET.fromstring(description).findall("joint") if j.find("child").get("link") == "camera_link")  # type: ignore[union-attr]
+    xyz = [float(v) for v in joint.find("origin").get("xyz").split()]  # type: ignore[union-attr]
+    assert xyz == pytest.approx(static["camera_link"][1][:3, 3], abs=1e-15)

@@ -40,7 +40,7 @@ def test_every_layout_gives_the_same_messages_byte_for_byte(tmp_path: Path) -> N
     assert (tmp_path / "intra" / "params.yaml").is_file()
     assert not (tmp_path / "intra" / "logs").exists()  # one process: its output is fly's
     a = topic_digests(tmp_path / "isolated" / "bag")
-    assert len(a) == 7
+    assert len(a) == 10  # the chain's 7 topics, /tf, /tf_static and /robot_description
     assert topic_digests(tmp_path / "over_dds" / "bag") == a
     assert topic_digests(tmp_path / "intra" / "bag") == a
     assert intra["steps"] == over_dds["steps"] == isolated["steps"] == 2 * 500 + 1

@@ -39,7 +39,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict[str, str]]:
 
 
 def test_same_seed_gives_identical_messages(runs: dict[str, dict[str, str]]) -> None:
-    assert len(runs["a"]) == 7
+    assert len(runs["a"]) == 10  # the chain's 7 topics, /tf, /tf_static and /robot_description
     assert runs["a"] == runs["b"]
 
 

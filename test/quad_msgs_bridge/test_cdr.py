@@ -207,3 +207,16 @@ def test_clock_ns_refuses_what_is_not_a_little_endian_clock(data: bytes) -> None
 
     with pytest.raises(ValueError, match="not a little-endian CDR Clock"):
         clock_ns(data)
+
+
+@pytest.mark.parametrize("n", range(8))
+def test_as_delivered_pads_to_four_bytes_as_fast_dds_does(n: int) -> None:
+    from quad_msgs_bridge.cdr import as_delivered, wire_encoder_for
+
+    msg = String(data="a" * n)
+    exact = serialize_message(msg)
+    padded = as_delivered(exact)
+    assert len(padded) % 4 == 0 and padded[: len(exact)] == exact and set(padded[len(exact) :]) <= {0}
+    assert len(padded) - len(exact) < 4
+    assert wire_encoder_for(String)(msg) == padded
+    assert deserialize_message(padded, String) == msg

@@ -9,6 +9,8 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from quad_msgs_bridge import contract
@@ -24,6 +26,9 @@ EXPECTED = {
     "setpoint": PoseStamped,
     "command/trajectory": MultiDOFJointTrajectory,
     "sim/events": DiagnosticArray,
+    "/tf": TFMessage,
+    "/tf_static": TFMessage,
+    "robot_description": String,
     "gps/fix": NavSatFix,
     "gps/vel": TwistStamped,
     "air_pressure": FluidPressure,
@@ -50,9 +55,9 @@ def test_named_constants() -> None:
 
 
 @pytest.mark.parametrize("topic", ALL_TOPICS, ids=lambda t: t.name)
-def test_names_are_relative_except_clock(topic: Topic) -> None:
-    # Relative names follow the vehicle's namespace (/quad0/odom); /clock is global.
-    if topic is contract.CLOCK:
+def test_names_are_relative_except_clock_and_tf(topic: Topic) -> None:
+    # Relative names follow the vehicle's namespace (/quad0/odom); /clock and tf2's topics are global.
+    if topic in (contract.CLOCK, contract.TF, contract.TF_STATIC):
         assert topic.name.startswith("/")
     else:
         assert not topic.name.startswith(("/", "~")), topic.name
@@ -60,9 +65,11 @@ def test_names_are_relative_except_clock(topic: Topic) -> None:
 
 
 @pytest.mark.parametrize("topic", ALL_TOPICS, ids=lambda t: t.name)
-def test_qos_is_reliable_and_volatile(topic: Topic) -> None:
+def test_qos_is_reliable_and_volatile_but_for_the_latched(topic: Topic) -> None:
     assert topic.qos.reliability == ReliabilityPolicy.RELIABLE
-    assert topic.qos.durability == DurabilityPolicy.VOLATILE
+    latched = topic in (contract.TF_STATIC, contract.ROBOT_DESCRIPTION)
+    # A latched topic is one message for later readers: only a transient-local reader gets it.
+    assert topic.qos.durability == (DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
     assert topic.qos.history == HistoryPolicy.KEEP_LAST
     assert topic.qos.depth >= 1
     assert topic.description
@@ -76,7 +83,12 @@ def test_publishers_offer_a_reliable_backlog_that_chain_readers_still_match(topi
     assert pub.depth >= topic.qos.depth
     # DDS request/offer: a publisher offering reliable + transient local serves a reader
     # asking for reliable (or best effort) + volatile, so the chain's readers match.
-    assert topic.qos.durability == DurabilityPolicy.VOLATILE
+    assert topic.qos.depth <= pub.depth
+
+
+def test_latched_topics_keep_one_message() -> None:
+    for topic in (contract.TF_STATIC, contract.ROBOT_DESCRIPTION):
+        assert topic.publisher_qos.depth == 1 and topic.publisher_qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
 
 def test_camera_topics_keep_a_shorter_history_that_still_covers_the_lag_the_others_cover() -> None:

@@ -116,3 +116,27 @@ def test_fields_of_a_built_message_are_still_checked_fields() -> None:
     assert msg.x == 4.0
     with pytest.raises(AttributeError):
         msg.not_a_field = 1.0  # type: ignore[attr-defined]
+
+
+@FAST
+@given(v=st.lists(FLOATS, min_size=7, max_size=7), n=st.integers(min_value=0, max_value=3), child=TEXT)
+def test_tf_message(v: list[float], n: int, child: str) -> None:
+    from geometry_msgs.msg import Transform, TransformStamped
+    from tf2_msgs.msg import TFMessage
+
+    def built_one() -> TransformStamped:
+        where = fastmsg.transform(fastmsg.vector3(*v[0:3]), fastmsg.quaternion(*v[3:7]))
+        return fastmsg.transform_stamped(fastmsg.header(3, 4, "odom"), child, where)
+
+    def constructed_one() -> TransformStamped:
+        return TransformStamped(
+            header=Header(stamp=Time(sec=3, nanosec=4), frame_id="odom"),
+            child_frame_id=child,
+            transform=Transform(
+                translation=Vector3(x=v[0], y=v[1], z=v[2]), rotation=Quaternion(x=v[3], y=v[4], z=v[5], w=v[6])
+            ),
+        )
+
+    same(
+        fastmsg.tf_message([built_one() for _ in range(n)]), TFMessage(transforms=[constructed_one() for _ in range(n)])
+    )

@@ -108,6 +108,32 @@ def serialize(msg: Any) -> bytes:
     return encode(msg)
 
 
+_PAD = (b"", b"\x00\x00\x00", b"\x00\x00", b"\x00")
+
+
+def as_delivered(data: bytes) -> bytes:
+    """CDR bytes as a Fast DDS reader receives them: zero-padded to a whole number of 4 bytes.
+
+    Measured: a robot_description String serialized to 2754 bytes arrived as 2756 (the
+    encapsulation's options left 0), so an in-process recorder pads the same way to write the
+    bag an outside recorder would.
+    """
+    tail = len(data) & 3
+    return data + _PAD[tail] if tail else data
+
+
+def wire_encoder_for(msg_type: type) -> Encoder:
+    """encoder_for's bytes as_delivered: what the intra-process path hands to a raw subscription."""
+    encode = encoder_for(msg_type)
+
+    def wire(msg: Any) -> bytes:
+        data = encode(msg)
+        tail = len(data) & 3
+        return data + _PAD[tail] if tail else data
+
+    return wire
+
+
 def encoder_for(msg_type: type) -> Encoder:
     """The encoder of one message class, generated on first use."""
     encode = _encoders.get(msg_type)

@@ -1,7 +1,7 @@
 """The topic contract (docs/design.md sec. 4): names, types, QoS and frame ids, in one place.
 
 Names are relative, so a vehicle under a namespace (``/quad0/odom``) needs no
-change here; only ``/clock`` is absolute. Any ROS 2 client that follows this
+change here; only ``/clock``, ``/tf`` and ``/tf_static`` are absolute. Any ROS 2 client that follows this
 table can replace one of our nodes.
 """
 
@@ -16,6 +16,8 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 # Frames (REP-103/105): world ENU, body FLU; the IMU sits at the body origin.
@@ -24,6 +26,7 @@ BODY_FRAME = "base_link"
 IMU_FRAME = "imu_link"
 GPS_FRAME = "gps_link"  # at the body origin, like imu_link
 CAMERA_FRAME = "camera_optical"  # REP-103 optical: z forward, x right, y down; mounted on base_link
+REFERENCE_FRAME = "reference"  # a mission's reference point, on /tf beside base_link (trajectory_node)
 
 # A lockstep step is a handful of messages, but a recorder or monitor may lag
 # behind the chain by hundreds of steps on a loaded 2-core machine; a deep
@@ -56,6 +59,9 @@ CLOCK_QOS = RELIABLE
 CAMERA_DEPTH = 100
 CAMERA_QOS = _reliable(CAMERA_DEPTH, DurabilityPolicy.VOLATILE)
 CAMERA_PUBLISHED = _reliable(CAMERA_DEPTH, DurabilityPolicy.TRANSIENT_LOCAL)
+# What tf2's static broadcaster offers and its listener asks for, and robot_state_publisher's
+# robot_description: the one latest message, latched, for whoever comes later.
+LATCHED = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True)
@@ -97,6 +103,24 @@ EVENTS = Topic(
     DiagnosticArray,
     RELIABLE,
     "run events (crash, flip, collision, controller_timeout), all vehicles; one status, name = kind",
+)
+
+# What a ROS viewer places things with (RViz, Foxglove, the live view). /tf and /tf_static are
+# global as tf2 has them; frames are prefixed by the vehicle's namespace in a swarm (quad_sim.frames).
+TF = Topic("/tf", TFMessage, RELIABLE, "odom -> base_link of every vehicle, every step, stamped with the step")
+TF_STATIC = Topic(
+    "/tf_static",
+    TFMessage,
+    LATCHED,
+    "base_link -> imu_link, gps_link, rotor_i, camera_link -> camera_optical; latched",
+    LATCHED,
+)
+ROBOT_DESCRIPTION = Topic(
+    "robot_description",
+    String,
+    LATCHED,
+    "URDF of the vehicle (quad_sim.physics.urdf.description_urdf); latched",
+    LATCHED,
 )
 
 # Optional sensors (config/sensors/*.yaml); published only when enabled there.
@@ -141,6 +165,9 @@ ALL_TOPICS = (
     SETPOINT,
     TRAJECTORY,
     EVENTS,
+    TF,
+    TF_STATIC,
+    ROBOT_DESCRIPTION,
     GPS_FIX,
     GPS_VELOCITY,
     AIR_PRESSURE,

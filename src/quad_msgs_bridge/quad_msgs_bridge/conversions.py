@@ -23,6 +23,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, FluidPressure, Image, Imu, JointState, NavSatFix
 from std_msgs.msg import Header
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from . import fastmsg
@@ -159,6 +160,7 @@ def odometry_msg(
     orientation: Vector,
     linear_velocity: Vector,
     angular_velocity: Vector,
+    child_frame_id: str = BODY_FRAME,
 ) -> Odometry:
     where = fastmsg.pose(
         fastmsg.point(float(position[0]), float(position[1]), float(position[2])),
@@ -166,7 +168,7 @@ def odometry_msg(
     )
     return fastmsg.odometry(
         _header(stamp_ns, WORLD_FRAME),
-        BODY_FRAME,
+        child_frame_id,
         where,
         _vector3(linear_velocity),
         _vector3(angular_velocity),
@@ -220,6 +222,32 @@ def read_odometry(msg: Odometry) -> OdometryReading:
 
 
 # -- rotor speeds -------------------------------------------------------------------------------
+
+
+# -- tf ------------------------------------------------------------------------------------------
+
+
+class FramePose(NamedTuple):
+    """One frame in another: its origin (m) and orientation (x, y, z, w), as a TransformStamped has them."""
+
+    child: str
+    translation: Vec3
+    rotation: Quat
+
+
+def tf_msg(*, stamp_ns: int, frames: Sequence[tuple[str, FramePose]]) -> TFMessage:
+    """A TFMessage of (parent, frame) pairs, every transform stamped ``stamp_ns``."""
+    sec, nanosec = divmod(stamp_ns, NS)
+    return fastmsg.tf_message(
+        [
+            fastmsg.transform_stamped(
+                fastmsg.header(sec, nanosec, parent),
+                f.child,
+                fastmsg.transform(fastmsg.vector3(*f.translation), fastmsg.quaternion(*f.rotation)),
+            )
+            for parent, f in frames
+        ]
+    )
 
 
 def speeds_msg(*, stamp_ns: int, names: Sequence[str], speeds: Vector) -> JointState:
@@ -378,12 +406,18 @@ _COVARIANCE_DIAGONAL_KNOWN = 2
 
 
 def navsatfix_msg(
-    *, stamp_ns: int, latitude: float, longitude: float, altitude: float, covariance_diagonal: Vector
+    *,
+    stamp_ns: int,
+    latitude: float,
+    longitude: float,
+    altitude: float,
+    covariance_diagonal: Vector,
+    frame_id: str = GPS_FRAME,
 ) -> NavSatFix:
     """latitude, longitude in deg, altitude in m above the WGS-84 ellipsoid; covariance ENU m^2."""
     msg = NavSatFix()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = GPS_FRAME
+    msg.header.frame_id = frame_id
     msg.status.status = _STATUS_FIX
     msg.status.service = _SERVICE_GPS
     msg.latitude, msg.longitude, msg.altitude = float(latitude), float(longitude), float(altitude)
@@ -403,11 +437,11 @@ def gps_velocity_msg(*, stamp_ns: int, velocity_enu: Vector) -> TwistStamped:
     return msg
 
 
-def air_pressure_msg(*, stamp_ns: int, pressure: float, variance: float) -> FluidPressure:
+def air_pressure_msg(*, stamp_ns: int, pressure: float, variance: float, frame_id: str = BODY_FRAME) -> FluidPressure:
     """Static pressure in Pa (FluidPressure's unit), variance in Pa^2."""
     msg = FluidPressure()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = BODY_FRAME
+    msg.header.frame_id = frame_id
     msg.fluid_pressure = float(pressure)
     msg.variance = float(variance)
     return msg

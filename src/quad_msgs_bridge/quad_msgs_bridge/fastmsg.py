@@ -25,6 +25,7 @@ from geometry_msgs.msg import (
     PoseWithCovariance,
     Quaternion,
     Transform,
+    TransformStamped,
     Twist,
     TwistWithCovariance,
     Vector3,
@@ -33,6 +34,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 # What the generated constructors set: later assignments through the properties are
@@ -194,4 +196,20 @@ def multi_dof_trajectory(
     m._header = head
     m._joint_names = joint_names
     m._points = [point]
+    return m
+
+
+def transform_stamped(head: Header, child_frame_id: str, where: Transform) -> TransformStamped:
+    m = _new(TransformStamped)
+    m._check_fields = CHECK_FIELDS
+    m._header = head
+    m._child_frame_id = child_frame_id
+    m._transform = where
+    return m
+
+
+def tf_message(transforms: list[TransformStamped]) -> TFMessage:
+    m = _new(TFMessage)
+    m._check_fields = CHECK_FIELDS
+    m._transforms = transforms
     return m

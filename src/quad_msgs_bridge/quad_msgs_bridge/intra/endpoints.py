@@ -60,7 +60,7 @@ class IntraPublisher(Publisher):
         self._history = deque(maxlen=queue_depth(self.qos_profile)) if transient else None
         # The bytes DDS would deliver (zeroed padding, unlike serialize_message), so a bag
         # recorded in the process is the one a recorder outside it would write.
-        self._encode = cdr.encoder_for(self.msg_type)  # type: ignore[arg-type]
+        self._encode = cdr.wire_encoder_for(self.msg_type)  # type: ignore[arg-type]
         intra.add_publisher(self)
 
     def detach(self) -> None:
@@ -184,7 +184,7 @@ class LocalSubscription:
     def hand(self, msg: Any, ready: deque[LocalSubscription]) -> None:
         """Queue one message (an object, or bytes for a raw subscription) for delivery."""
         if self.raw and not isinstance(msg, bytes):
-            msg = cdr.serialize(msg)
+            msg = cdr.as_delivered(cdr.serialize(msg))
         elif not self.raw and isinstance(msg, bytes):
             msg = deserialize_message(msg, self.msg_type)
         self.queue.append(msg)

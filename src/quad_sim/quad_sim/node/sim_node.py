@@ -19,6 +19,7 @@ from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
 from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError
@@ -35,6 +36,9 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 from quad_sim.errors import SimError
+from quad_sim.frames import vehicle_frames
+from quad_sim.physics.urdf import description_urdf
+from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.factory import build_world
@@ -100,6 +104,7 @@ class SimNode(ComposableNode):
         self._live = list(self.links)  # whose controller still answers: lockstep waits for these
         self.clock = Channel(self, contract.CLOCK, self.published)
         self.events = Channel(self, contract.EVENTS, self.published)
+        self.tf = Channel(self, contract.TF, self.published)
         for link, gps, baro, camera in zip(self.links, built.gps, built.barometers, built.cameras, strict=True):
             if gps is not None:
                 link.add_gps(gps)
@@ -107,6 +112,7 @@ class SimNode(ComposableNode):
                 link.add_barometer(baro)
             if camera is not None:
                 link.add_camera(camera)
+        self._publish_description([None if c is None else c.source.params for c in built.cameras])
         # Bound once: a lone vehicle has nothing to collide with.
         self._collisions: Callable[[int, list[RigidBodyState]], None] = (
             self._collisions_of(CollisionDetector([link.label for link in self.links]))
@@ -136,6 +142,20 @@ class SimNode(ComposableNode):
 
     # -- publishing ---------------------------------------------------------------
 
+    def _publish_description(self, cameras: Sequence[CameraParams | None]) -> None:
+        """/tf_static and each vehicle's robot_description, once: both are latched (transient local,
+        depth 1), so a viewer that comes later gets them, and the one /tf_static message holds
+        every vehicle's fixed frames."""
+        fixed = []
+        self._latched = [Channel(self, contract.TF_STATIC, self.published)]
+        for link, camera in zip(self.links, cameras, strict=True):
+            description = Channel(self, contract.ROBOT_DESCRIPTION, self.published, link.namespace)
+            description.send(String(data=description_urdf(self.vehicle, camera, prefix=link.prefix)))
+            self._latched.append(description)
+            for f in vehicle_frames(self.vehicle, camera, prefix=link.prefix):
+                fixed.append((f.parent, conversions.FramePose(f.child, f.translation, f.rotation)))
+        self._latched[0].send(conversions.tf_msg(stamp_ns=0, frames=fixed))
+
     def publish(self, frames: list[SensorFrame]) -> None:
         # Order matters for the step's latency: imu/data_raw feeds the longest
         # path (filter, then PID), /clock feeds the setpoint sources, odom goes
@@ -145,6 +165,14 @@ class SimNode(ComposableNode):
         self.clock.send(conversions.clock_msg(frames[0].stamp_ns))
         for link, frame in zip(self.links, frames, strict=True):
             link.send_odometry(frame)
+        # For viewers only, after everything the chain reads.
+        world = contract.WORLD_FRAME
+        self.tf.send(
+            conversions.tf_msg(
+                stamp_ns=frames[0].stamp_ns,
+                frames=[(world, link.body_pose(frame)) for link, frame in zip(self.links, frames, strict=True)],
+            )
+        )
 
     def publish_event(
         self,

@@ -19,6 +19,7 @@ from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import MessageError
 from quad_msgs_bridge.runtime import RateLimitedLog
 from quad_msgs_bridge.vehicle import VehicleParams
+from quad_sim.frames import frame_prefix
 from quad_sim.sensors.barometer import Barometer
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.sensors.gps import Gps
@@ -93,6 +94,11 @@ class VehicleLink:
         self._log = log
         self._node = node
         self._ledger = ledger
+        # Frame ids of this vehicle's messages: the contract's, prefixed in a swarm (quad_sim.frames).
+        self.prefix = frame_prefix(namespace)
+        self.body_frame = self.prefix + contract.BODY_FRAME
+        self._imu_frame = self.prefix + contract.IMU_FRAME
+        self._camera_frame = self.prefix + contract.CAMERA_FRAME
         self.imu = Channel(node, contract.IMU_RAW, ledger, namespace)
         self.odom = Channel(node, contract.ODOM, ledger, namespace)
         self.speeds = Channel(node, contract.MOTOR_SPEEDS, ledger, namespace)
@@ -164,6 +170,7 @@ class VehicleLink:
                 stamp_ns=frame.stamp_ns,
                 angular_velocity=imu.angular_velocity.tolist(),
                 linear_acceleration=imu.linear_acceleration.tolist(),
+                frame_id=self._imu_frame,
             )
         )
 
@@ -176,15 +183,23 @@ class VehicleLink:
                 orientation=odom.orientation.tolist(),
                 linear_velocity=odom.linear_velocity.tolist(),
                 angular_velocity=odom.angular_velocity.tolist(),
+                child_frame_id=self.body_frame,
             )
         )
         self.speeds.send(
             conversions.speeds_msg(stamp_ns=frame.stamp_ns, names=self.names, speeds=frame.motor_speeds.tolist())
         )
 
+    def body_pose(self, frame: SensorFrame) -> conversions.FramePose:
+        """base_link in odom at this frame's step: what /tf carries for this vehicle."""
+        odom = frame.odometry
+        p, q = odom.position.tolist(), odom.orientation.tolist()
+        return conversions.FramePose(self.body_frame, (p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
+
     def add_gps(self, gps: Gps) -> None:
         fix_ch = Channel(self._node, contract.GPS_FIX, self._ledger, self.namespace)
         vel_ch = Channel(self._node, contract.GPS_VELOCITY, self._ledger, self.namespace)
+        gps_frame = self.prefix + contract.GPS_FRAME
 
         def sample(stamp_ns: int, state: RigidBodyState) -> None:
             if gps.due(stamp_ns):
@@ -196,6 +211,7 @@ class VehicleLink:
                         longitude=fix.longitude,
                         altitude=fix.altitude,
                         covariance_diagonal=fix.position_covariance,
+                        frame_id=gps_frame,
                     )
                 )
                 vel_ch.send(conversions.gps_velocity_msg(stamp_ns=stamp_ns, velocity_enu=fix.velocity_enu))
@@ -210,7 +226,10 @@ class VehicleLink:
                 reading = baro.sample(stamp_ns, float(state.position[2]))
                 channel.send(
                     conversions.air_pressure_msg(
-                        stamp_ns=stamp_ns, pressure=reading.pressure, variance=reading.variance
+                        stamp_ns=stamp_ns,
+                        pressure=reading.pressure,
+                        variance=reading.variance,
+                        frame_id=self.body_frame,
                     )
                 )
 
@@ -222,17 +241,29 @@ class VehicleLink:
         depth = Channel(self._node, contract.CAMERA_DEPTH_IMAGE, self._ledger, self.namespace)
         info_ch = Channel(self._node, contract.CAMERA_INFO, self._ledger, self.namespace)
         info = camera.info
+        optical = self._camera_frame
 
         def sample(stamp_ns: int, state: RigidBodyState) -> None:
             if camera.due(stamp_ns):
                 frame = camera.sample(stamp_ns, state.position, state.orientation)
                 # publish() returns once the middleware holds the message, so the step
                 # after this one is not made before every frame of this one is out.
-                colour.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.rgb, encoding="rgb8"))
-                depth.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.depth, encoding="32FC1"))
+                colour.send(
+                    conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.rgb, encoding="rgb8", frame_id=optical)
+                )
+                depth.send(
+                    conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.depth, encoding="32FC1", frame_id=optical)
+                )
                 info_ch.send(
                     conversions.camera_info_msg(
-                        stamp_ns=stamp_ns, width=info.width, height=info.height, k=info.k, p=info.p, d=info.d, r=info.r
+                        stamp_ns=stamp_ns,
+                        width=info.width,
+                        height=info.height,
+                        k=info.k,
+                        p=info.p,
+                        d=info.d,
+                        r=info.r,
+                        frame_id=optical,
                     )
                 )
 
