@@ -118,3 +118,45 @@ def test_composed_gives_the_same_messages_for_every_vehicle(swarm: Swarm, tmp_pa
     a, b = topic_digests(swarm.out / "bag"), topic_digests(composed.out / "bag")
     assert {"/quad0/odom", "/quad1/odom", "/quad0/command/motor_speed", "/quad1/command/motor_speed"} <= set(a)
     assert a == b
+
+
+def test_each_vehicle_has_its_own_frames_under_one_odom(swarm: Swarm) -> None:
+    """tf_prefix's way: quad<i>/base_link and its fixed frames, each tree hanging from the one odom."""
+    import xml.etree.ElementTree as ET
+
+    from rosbags.highlevel import AnyReader
+
+    moving: dict[str, list[tuple[int, tuple[float, float, float]]]] = {}
+    static: dict[str, str] = {}
+    descriptions: dict[str, str] = {}
+    odom_children: set[str] = set()
+    with AnyReader([swarm.out / "bag"]) as reader:
+        for conn, _, raw in reader.messages():
+            if (
+                conn.topic not in ("/tf", "/tf_static", "/quad0/odom", "/quad1/odom")
+                and "robot_description" not in conn.topic
+            ):
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic.endswith("/odom"):
+                odom_children.add(f"{conn.topic.split('/')[1]} {msg.child_frame_id}")
+            elif conn.topic.endswith("robot_description"):
+                descriptions[conn.topic] = msg.data
+            else:
+                for t in msg.transforms:
+                    if conn.topic == "/tf_static":
+                        static[t.child_frame_id] = t.header.frame_id
+                    else:
+                        assert t.header.frame_id == "odom"
+                        stamp = t.header.stamp.sec * 10**9 + t.header.stamp.nanosec
+                        p = t.transform.translation
+                        moving.setdefault(t.child_frame_id, []).append((stamp, (p.x, p.y, p.z)))
+    assert set(moving) == {"quad0/base_link", "quad1/base_link"}
+    assert odom_children == {"quad0 quad0/base_link", "quad1 quad1/base_link"}
+    for ns in ("quad0", "quad1"):
+        assert len({s for s, _ in moving[f"{ns}/base_link"]}) == STEPS + 1  # every step, re-sends aside
+        assert static[f"{ns}/rotor_0"] == static[f"{ns}/imu_link"] == f"{ns}/base_link"
+        links = {link.get("name") for link in ET.fromstring(descriptions[f"/{ns}/robot_description"]).findall("link")}
+        assert {f"{ns}/base_link", f"{ns}/rotor_0", f"{ns}/imu_link"} <= links
+    # The two start STAGGER apart along x: the frames are each vehicle's own.
+    assert moving["quad1/base_link"][0][1][0] - moving["quad0/base_link"][0][1][0] == pytest.approx(1.0)
