@@ -94,6 +94,14 @@ def _open(url: str, profile: Path, debug_port: int) -> subprocess.Popen[bytes]:
         f"--user-data-dir={profile}",
         "--window-size=1600,1000",
         "--no-first-run",
+        # Nothing beyond loopback: no name resolves but 127.0.0.1, and Chrome's own background
+        # traffic (updates, metrics, safe browsing) is off.
+        "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--metrics-recording-only",
+        "--no-default-browser-check",
         url,
     ]
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)

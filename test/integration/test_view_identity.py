@@ -31,5 +31,19 @@ def test_the_live_view_changes_no_message_of_the_flight(tmp_path: Path) -> None:
     _fly(tmp_path / "viewed", *view)
     assert (tmp_path / "viewed" / "view.rrd").stat().st_size > 0
     plain = topic_digests(tmp_path / "plain" / "bag")
-    assert len(plain) >= 7
+    assert len(plain) >= 10  # with /tf, /tf_static and /robot_description
     assert topic_digests(tmp_path / "viewed" / "bag") == plain
+
+
+def test_a_camera_flights_view_holds_its_colour_and_depth_frames(tmp_path: Path) -> None:
+    """A step's colour and depth frames come together; the view keeps both (it once dropped every depth frame)."""
+    import re
+
+    import rerun as rr
+
+    view = ["--view", "--web-port", str(free_port()), "--grpc-port", str(free_port()), "--view-linger", "0"]
+    _fly(tmp_path / "camera", "--sensors", "camera", "--world", "checkerboard", "--duration", "1", *view)
+    schema = str(rr.chunk.RrdReader(tmp_path / "camera" / "view.rrd").store().schema())
+    paths = set(re.findall(r"/camera/quad/[a-z]+", schema))
+    assert paths == {"/camera/quad/image", "/camera/quad/depth"}
+    assert "/world/quad/model/rotor_0" in schema  # drawn from robot_description's rotor links

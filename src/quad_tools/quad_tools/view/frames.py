@@ -53,7 +53,9 @@ class FrameWorker:
         self._rec = rec
         self._on_first = on_first
         self._seen: set[str] = set()
-        self._queue: queue.Queue[Frame | None] = queue.Queue(maxsize=1)
+        # Two: a step's colour and depth frame come together; with one the depth frame that follows
+        # a colour frame was always dropped (measured: a camera flight's view had no depth at all).
+        self._queue: queue.Queue[Frame | None] = queue.Queue(maxsize=2)
         self.dropped = 0
         self.logged = 0
         self._thread = threading.Thread(target=self._run, name="quadsim-view-frames", daemon=True)

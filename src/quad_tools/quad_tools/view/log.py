@@ -16,7 +16,7 @@ import numpy as np
 import rerun as rr
 
 from quad_msgs_bridge.vehicle import VehicleParams
-from quad_sim.physics.urdf import vehicle_urdf
+from quad_sim.physics.urdf import description_urdf
 
 from .frames import Frame, FrameWorker
 from .layout import blueprint
@@ -127,7 +127,7 @@ class FlightLog:
         self._lock = threading.Lock()  # the blueprint is re-sent from the frame worker's thread
         self.frames = FrameWorker(rec, self._first_frame)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)  # ENU, as the odom frame
-        shapes = urdf_shapes(vehicle_urdf(vehicle))
+        shapes = urdf_shapes(description_urdf(vehicle))
         for v in self.vehicles.values():
             self._log_styles(v.paths)
             log_model(rec, v.paths.model, shapes)
