@@ -33,6 +33,7 @@ $(VENV_STAMP): requirements.txt $(addsuffix /setup.py,$(PKGS))
 # the venv's Python imports it and rclpy finds its typesupport libraries (.venv/lib). About
 # 15 s on two cores. Plain CMake, not colcon: colcon would install it into ros_ws/install.
 $(TF2_STAMP): $(VENV_STAMP) $(TF2_MSGS)/package.xml $(TF2_MSGS)/CMakeLists.txt $(wildcard $(TF2_MSGS)/msg/*.msg)
+	@command -v g++ >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq g++ >/dev/null; }
 	rm -rf $(TF2_BUILD) && mkdir -p $(TF2_BUILD)
 	{ $(BIN)/cmake -S $(TF2_MSGS) -B $(TF2_BUILD) -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
 		-DCMAKE_INSTALL_PREFIX=$(abspath $(VENV)) -DCMAKE_PREFIX_PATH=$(abspath $(VENV)) \
