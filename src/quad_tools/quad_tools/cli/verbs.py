@@ -12,7 +12,7 @@ import argparse
 from dataclasses import dataclass
 from types import ModuleType
 
-from . import bench, fly, plot, render, run, sweep, tune, validate
+from . import bench, bridge, fly, plot, render, run, sweep, tune, validate
 from . import view as view_verb
 from .bag import info as bag_info
 from .bag import play as bag_play
@@ -84,6 +84,7 @@ VERBS: tuple[Verb, ...] = (
     _leaf("plot", plot.HELP, plot),
     _leaf("render", render.HELP, render),
     _leaf("view", view_verb.HELP, view_verb),
+    _leaf("bridge", bridge.HELP, bridge),
 )
 
 
