@@ -66,10 +66,23 @@ def start_bridge(procs: list[subprocess.Popen[bytes]], tmp_path: Path) -> tuple[
     return port, log
 
 
-def start_fly(procs: list[subprocess.Popen[bytes]], out: Path) -> subprocess.Popen[bytes]:
-    return start(
-        procs, ["fly", "--no-plot", "--quiet", "--out", str(out), "--duration", DURATION], out.with_suffix(".log")
+def start_fly(procs: list[subprocess.Popen[bytes]], out: Path, *extra: str) -> subprocess.Popen[bytes]:
+    args = ["fly", "--no-plot", "--quiet", "--out", str(out), "--duration", DURATION, *extra]
+    return start(procs, args, out.with_suffix(".log"))
+
+
+def start_fly_with_bridge(procs: list[subprocess.Popen[bytes]], out: Path) -> tuple[int, subprocess.Popen[bytes]]:
+    """``fly --foxglove PORT``: the bridge in the flight's own process, on its listener node."""
+    port = free_port()
+    fly = start_fly(procs, out, "--foxglove", str(port))
+    log = out.with_suffix(".log")
+    wait_for(
+        lambda: f"Foxglove bridge on ws://127.0.0.1:{port}" in log.read_text() or fly.poll() is not None,
+        timeout=60,
+        what="fly's bridge line",
     )
+    assert fly.poll() is None, log.read_text()
+    return port, fly
 
 
 @dataclass
@@ -99,6 +112,8 @@ async def watch(port: int, fly: subprocess.Popen[bytes], topics: tuple[str, ...]
                 if fly.poll() is not None:
                     break  # the flight is over and nothing more came for 0.5 s
                 continue
+            except websockets.ConnectionClosed:
+                break  # fly --foxglove: the bridge closed with the flight
             if isinstance(message, str):
                 seen.channels.update({t: c["id"] for t, c in advertised(message).items()})
             else:
@@ -144,15 +159,20 @@ def finished_ok(fly: subprocess.Popen[bytes], out: Path) -> dict[str, object]:
     return summary
 
 
+@pytest.mark.parametrize("where", ["quadsim bridge", "fly --foxglove"])
 def test_a_client_joining_mid_flight_gets_the_bags_odometry_on_sim_time(
-    procs: list[subprocess.Popen[bytes]], tmp_path: Path
+    procs: list[subprocess.Popen[bytes]], tmp_path: Path, where: str
 ) -> None:
-    port, bridge_log = start_bridge(procs, tmp_path)
     out = tmp_path / "run"
-    fly = start_fly(procs, out)
+    if where == "quadsim bridge":
+        port, bridge_log = start_bridge(procs, tmp_path)
+        fly = start_fly(procs, out)
+    else:
+        port, fly = start_fly_with_bridge(procs, out)
     watched = asyncio.run(watch(port, fly, ("/odom", "/tf")))
     finished_ok(fly, out)
-    assert procs[0].poll() is None, bridge_log.read_text()  # the bridge serves on after the flight
+    if where == "quadsim bridge":
+        assert procs[0].poll() is None, bridge_log.read_text()  # the bridge serves on after the flight
 
     bag = bag_messages(out / "bag")
     clocks = clock_stamps(bag)
@@ -187,20 +207,20 @@ def test_a_client_joining_mid_flight_gets_the_bags_odometry_on_sim_time(
     assert set(watched.times) <= clocks
     assert watched.times[-1] == int(float(DURATION) * 1e9)
 
-    if "/tf" in watched.channels:  # the simulator's transforms, once it publishes them
-        tf_at: dict[tuple[int, str], tuple[float, float, float]] = {}
-        for data in bag["/tf"]:
-            for key, xyz in transforms(data):
-                tf_at.setdefault(key, xyz)
-        tfs = watched.frames["/tf"]
-        assert tfs
-        for frame in tfs:
-            pairs = transforms(frame.data)
-            assert pairs
-            for key, xyz in pairs:
-                assert tf_at[key] == xyz, key
-            assert frame.log_time in clocks and frame.log_time < SIM_LIMIT
-        print(f"/tf checked: {len(tfs)} messages")  # the report says whether this part ran
+    # The simulator's transforms: what a viewer places the vehicle with, the bag's own.
+    tf_at: dict[tuple[int, str], tuple[float, float, float]] = {}
+    for data in bag["/tf"]:
+        for key, xyz in transforms(data):
+            tf_at.setdefault(key, xyz)
+    tfs = watched.frames["/tf"]
+    assert tfs
+    for frame in tfs:
+        pairs = transforms(frame.data)
+        assert pairs
+        for key, xyz in pairs:
+            assert tf_at[key] == xyz, key
+        assert frame.log_time in clocks and frame.log_time < SIM_LIMIT
+    print(f"/tf checked: {len(tfs)} messages")
 
 
 def transforms(data: bytes) -> list[tuple[tuple[int, str], tuple[float, float, float]]]:
@@ -212,6 +232,25 @@ def transforms(data: bytes) -> list[tuple[tuple[int, str], tuple[float, float, f
         v = t.transform.translation
         found.append(((stamp_ns(t.header.stamp), t.child_frame_id), (v.x, v.y, v.z)))
     return found
+
+
+def test_the_flight_with_its_own_bridge_is_the_flight_without(
+    procs: list[subprocess.Popen[bytes]], tmp_path: Path
+) -> None:
+    """fly --foxglove, a client subscribed to everything mid-flight: the same bag, message for message."""
+    from bagsupport import topic_digests
+    from rosharness import fresh_domain
+
+    plain = start_fly(procs, tmp_path / "plain")
+    finished_ok(plain, tmp_path / "plain")
+    fresh_domain()
+    out = tmp_path / "bridged"
+    port, fly = start_fly_with_bridge(procs, out)
+    watched = asyncio.run(watch(port, fly, ("/odom", "/clock", "/tf", "/imu/data_raw", "/command/motor_speed")))
+    finished_ok(fly, out)
+    assert watched.frames.get("/odom")
+    a = topic_digests(tmp_path / "plain" / "bag")
+    assert len(a) >= 10 and topic_digests(out / "bag") == a
 
 
 def test_a_client_that_drops_mid_flight_changes_nothing(procs: list[subprocess.Popen[bytes]], tmp_path: Path) -> None:

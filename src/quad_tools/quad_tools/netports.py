@@ -20,14 +20,12 @@ MIN_PORT, MAX_PORT = 1, 65535
 
 
 def port_number(text: str) -> int:
-    """argparse ``type=``: a whole number in [1, 65535], or one line saying what is wrong."""
+    """argparse ``type=``: a whole number. Its range is check_free's to refuse, in one line of the
+    verb's own (argparse would print the whole usage of ``fly`` above its error)."""
     try:
-        port = int(text, 10)
+        return int(text, 10)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a port number") from None
-    if not MIN_PORT <= port <= MAX_PORT:
-        raise argparse.ArgumentTypeError(f"port {port} is out of range [{MIN_PORT}, {MAX_PORT}]")
-    return port
 
 
 def check_free(port: int, what: str, *, host: str = LOOPBACK) -> None:

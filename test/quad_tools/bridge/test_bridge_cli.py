@@ -43,20 +43,19 @@ def test_port_host_and_topics() -> None:
     assert (args.port, args.host, args.topics) == (9001, "0.0.0.0", ["/odom", "imu/data"])
 
 
-@pytest.mark.parametrize(
-    ("port", "message"),
-    [
-        ("0", "port 0 is out of range [1, 65535]"),
-        ("65536", "port 65536 is out of range [1, 65535]"),
-        ("-1", "port -1 is out of range"),
-        ("http", "'http' is not a port number"),
-    ],
-)
-def test_a_port_out_of_range_is_a_usage_error(port: str, message: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_port_that_is_no_number_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
-        build_parser().parse_args(["bridge", f"--port={port}"])
+        build_parser().parse_args(["bridge", "--port=http"])
     assert exc.value.code == 2
-    assert message in capsys.readouterr().err
+    assert "'http' is not a port number" in capsys.readouterr().err
+
+
+@pytest.mark.usefixtures("no_ros")
+@pytest.mark.parametrize("port", ["0", "65536", "-1"])
+def test_a_port_out_of_range_is_one_line_and_exit_2(port: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bridge", "--port", port]) == 2
+    err = capsys.readouterr().err
+    assert re.fullmatch(rf"quadsim bridge: error: Foxglove bridge: port {port} is out of range \[1, 65535\]\n", err)
 
 
 @pytest.mark.usefixtures("no_ros")

@@ -184,3 +184,36 @@ def test_close_with_a_client_that_stopped_reading(ros: RosHarness, bridge_node: 
     finally:
         bridge.close()
     assert any("does not read" in line for line in lines), lines
+
+
+def test_a_client_that_comes_late_still_gets_a_latched_topic(ros: RosHarness, bridge_node: Node) -> None:
+    """/tf_static and robot_description are published once: a client subscribing after gets the last one."""
+    from tf2_msgs.msg import TFMessage
+
+    from quad_tools.bridge.foxglove import latched
+
+    latcher = ros.add(lambda ctx: Node("bridge_test_latcher", context=ctx))
+    description = latcher.create_publisher(String, "/robot_description", contract.LATCHED)
+    volatile = latcher.create_publisher(String, "/chatter", contract.PUBLISHED)
+    assert latched("/a", [contract.LATCHED]) and not latched("/a", [contract.PUBLISHED]) and not latched("/a", [])
+    assert not latched("/a", [contract.LATCHED, contract.PUBLISHED])
+    # By name too: DDS reports another process's writer without its depth.
+    assert latched("/tf_static", []) and latched("/quad0/robot_description", [contract.PUBLISHED])
+    assert TFMessage  # /tf_static's type: the same QoS (contract.TF_STATIC)
+    bridge = FoxgloveBridge(bridge_node, port=free_port(), log=None)
+    try:
+        wait_for(lambda: "/robot_description" in bridge.topics and "/chatter" in bridge.topics, timeout=30, what="both")
+        wait_for(lambda: description.get_subscription_count() >= 1, timeout=30, what="a match")
+        description.publish(String(data="<robot/>"))
+        volatile.publish(String(data="once"))
+        wait_for(lambda: bridge.counts["/robot_description"] == 1, timeout=30, what="the description at the bridge")
+        wait_for(lambda: bridge.counts["/chatter"] == 1, timeout=30, what="the chatter at the bridge")
+        with client(bridge) as ws:  # connects after both were published
+            ids = channels(ws, {"/robot_description", "/chatter"})
+            ws.send(subscribe({1: ids["/robot_description"], 2: ids["/chatter"]}))
+            frame = next_message(ws, [], timeout=30)
+            assert frame.subscription == 1 and deserialize_message(frame.data, String).data == "<robot/>"
+            with pytest.raises(TimeoutError):  # a volatile topic's past is not replayed
+                next_message(ws, [], timeout=1.0)
+    finally:
+        bridge.close()

@@ -67,7 +67,11 @@ def fake_run(scale: float) -> dict[str, Any]:
             "startup_time": 0.2,
             "peak_memory_mb": 170,
         }
-        for m, us in zip(bench.MODES, (400.0, 250.0, 1500.0, 1600.0, 1500.0, 300.0), strict=True)
+        for m, us in zip(
+            (*bench.MODES, bench.VIEW, bench.FOXGLOVE),
+            (400.0, 250.0, 1500.0, 1600.0, 1500.0, 300.0, 440.0, 500.0),
+            strict=True,
+        )
     }
     return {
         "physics_step_us": {"1": 80.0 * scale, "4": 300.0 * scale, "16": 1000.0 * scale},
@@ -100,6 +104,28 @@ def test_targets_are_ratios_within_each_repeat() -> None:
     mission = found["the controller side of a mission"]
     assert mission.ratio is not None and mission.ratio.median == pytest.approx(110 / 80)
     assert mission.met is False
+    # A viewer's cost is what it adds to the default layout's step, in physics steps.
+    view, foxglove = found["the live view (fly --view)"], found["the Foxglove bridge (fly --foxglove), no client"]
+    assert view.ratio is not None and view.ratio.median == pytest.approx(40 / 80) and view.met is True
+    assert foxglove.ratio is not None and foxglove.ratio.median == pytest.approx(100 / 80) and foxglove.met is False
+
+
+def test_the_viewers_fly_on_ports_of_their_own() -> None:
+    modes = bench.viewers()
+    view, bridge = modes[bench.VIEW], modes[bench.FOXGLOVE]
+    assert view[0] == "--view" and "--view-linger" in view and bridge[0] == "--foxglove"
+    ports = {view[view.index("--web-port") + 1], view[view.index("--grpc-port") + 1], bridge[1]}
+    assert len(ports) == 3 and all(p.isdigit() for p in ports)
+
+
+def test_the_view_section_shows_both_cases_beside_the_physics_step() -> None:
+    from quad_tools.bench.report import view_section
+
+    stat = {"median": 40.0, "min": 38.0, "max": 45.0, "n": 2}
+    ratio = {"median": 0.2, "min": 0.19, "max": 0.23, "n": 2}
+    lines = view_section({"no camera": {"view_us": stat, "physics_us": stat, "ratio": ratio, "dropped_frames": [0, 0]}})
+    assert any(line.startswith("| no camera | 40.0 (38.0 - 45.0) |") and "0.20 (0.19 - 0.23)" in line for line in lines)
+    assert view_section(None)[-1] == "Not run (--skip-graph)."
 
 
 def test_the_split_groups_every_vehicle_s_nodes_by_role() -> None:

@@ -139,7 +139,10 @@ def check_values(ns: argparse.Namespace, leaf: argparse.ArgumentParser) -> None:
         for v in values:
             if action.const is not None and v == action.const:
                 continue
-            if getattr(action.type, "__name__", "").startswith("_"):  # our checks: what they say they return
+            ours = getattr(action.type, "__name__", "").startswith("_") or getattr(
+                action.type, "__module__", ""
+            ).startswith("quad_tools")
+            if ours:  # our checks (netports.port_number, the verbs' own): what they say they return
                 returns = typing.get_type_hints(action.type)["return"]
                 assert isinstance(v, returns) and not isinstance(v, bool), (action.dest, v)
             elif action.type is float:
@@ -215,8 +218,8 @@ def valid_argv(draw: st.DrawFn, path: tuple[str, ...], leaf: argparse.ArgumentPa
                 word = repr(draw(st.floats(1e-3, 1e6)))
                 try:
                     action.type(word)
-                except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles)
-                    word = str(draw(st.integers(1, 10**6)))
+                except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles, ports)
+                    word = str(draw(st.integers(1, 65535)))
                 words.append(word)
         else:
             words = draw(st.lists(WORD, min_size=1, max_size=3)) if action.nargs in ("+", "*") else [draw(WORD)]

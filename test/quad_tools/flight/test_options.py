@@ -125,3 +125,44 @@ def test_a_camera_faster_than_the_sensor_steps_is_refused_before_anything_starts
     with pytest.raises(CliError, match=r"^\S*fast\.yaml: camera\.rate = 1000 Hz is out of range .*500 Hz\)$"):
         plan_from_args(args)
     assert not (tmp_path / "run").exists()
+
+
+def test_foxglove_takes_an_optional_port() -> None:
+    parse = build_parser().parse_args
+    assert parse(["fly"]).foxglove is None
+    assert parse(["fly", "--foxglove"]).foxglove == 8765  # foxglove_bridge's default
+    assert parse(["fly", "--foxglove", "9001"]).foxglove == 9001
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--foxglove", "0"], r"^Foxglove bridge: port 0 is out of range \[1, 65535\]$"),
+        (["--foxglove", "70000"], r"^Foxglove bridge: port 70000 is out of range \[1, 65535\]$"),
+        (["--foxglove", "9090", "--view"], r"^--web-port .* and Foxglove bridge both asked for port 9090; "),
+    ],
+)
+def test_a_bad_foxglove_port_is_one_line_before_anything_starts(tmp_path: Path, argv: list[str], match: str) -> None:
+    from quad_tools.flight.options import plan_from_args
+
+    args = build_parser().parse_args(["fly", "--out", str(tmp_path / "run"), *argv])
+    with pytest.raises(CliError, match=match):
+        plan_from_args(args)
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_foxglove_port_in_use_is_refused_before_anything_starts(tmp_path: Path) -> None:
+    import socket
+
+    from quad_tools.flight.options import plan_from_args
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        args = build_parser().parse_args(["fly", "--out", str(tmp_path / "run"), "--foxglove", str(port)])
+        with pytest.raises(
+            CliError, match=rf"^Foxglove bridge: port {port} on 127\.0\.0\.1 is in use; choose another$"
+        ):
+            plan_from_args(args)
+    assert not (tmp_path / "run").exists()

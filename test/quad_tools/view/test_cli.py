@@ -26,9 +26,15 @@ def test_fly_takes_the_view_and_its_ports() -> None:
     assert (plain.view, plain.web_port, plain.grpc_port) == (False, 9090, 9876)
 
 
-def test_a_port_out_of_range_is_refused_by_the_parser() -> None:
-    with pytest.raises(argparse.ArgumentError, match="out of range"):
-        _parser(add_arguments).parse_args(["run", "--web-port", "70000"])
+def test_a_port_out_of_range_is_one_line_before_anything_starts() -> None:
+    # Not the parser's: its error would print fly's whole usage above it.
+    assert _parser(add_arguments).parse_args(["run", "--web-port", "70000"]).web_port == 70000
+    with pytest.raises(
+        CliError, match=r"^--web-port \(the live view's page\): port 70000 is out of range \[1, 65535\]$"
+    ):
+        check_ports(70000, 9876)
+    with pytest.raises(argparse.ArgumentError, match="'x' is not a port number"):
+        _parser(add_arguments).parse_args(["run", "--web-port", "x"])
 
 
 def test_one_port_for_both_servers_is_refused() -> None:

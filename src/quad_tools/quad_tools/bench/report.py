@@ -98,6 +98,7 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
         unit = physics.get(n)
         per = "-" if unit is None else f"{e['us_per_step']['median'] / unit['median']:.1f}x"
         lines.append(f"| {n} | {_fmt(e['us_per_step'], 0)} | {_fmt(e['real_time_factor'], 2)} | {per} |")
+    lines += view_section(report.get("view"))
     lines += camera_section(report.get("camera"), skipped="--skip-camera")
     lines += _campaign_table(report.get("campaign"))
     lines += ["", "## Physics alone (no ROS), 1 kHz physics, 500 Hz IMU", "", "| world | physics steps per second |"]
@@ -149,6 +150,28 @@ CAMERA_OFF_NOTE = (
     "path, so a flight without the camera costs what it did before the camera existed, and those targets "
     "show it."
 )
+
+
+def view_section(view: dict[str, Any] | None) -> list[str]:
+    """The live view's callbacks per control step, beside Simulator.step (quad_tools.bench.view)."""
+    lines = ["", "## The live view's callbacks", ""]
+    if not view:
+        return [*lines, "Not run (--skip-graph)."]
+    lines += [
+        "A LiveView fed one control step's messages (/clock, odom, imu/data, setpoint, motor_speeds; with the "
+        "camera a 320x240 colour and depth frame at 30 Hz) per step, its batches to Rerun included, against "
+        "Simulator.step measured just before in the same repeat. The flights with `--view` and `--foxglove` "
+        "are in the table above and the Targets.",
+        "",
+        "| | view, us per step | physics step, us | view / physics step | frames dropped |",
+        "|---|---|---|---|---|",
+    ]
+    for key, e in view.items():
+        lines.append(
+            f"| {key} | {_fmt(e['view_us'], 1)} | {_fmt(e['physics_us'], 1)} | {_fmt(e['ratio'], 2)} | "
+            f"{', '.join(str(d) for d in e['dropped_frames'])} |"
+        )
+    return lines
 
 
 def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:

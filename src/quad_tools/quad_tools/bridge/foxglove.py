@@ -22,6 +22,7 @@ from typing import Any
 import foxglove
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 
@@ -47,6 +48,31 @@ class _Served:
     msgtype: str
     channel: foxglove.Channel | None  # None: /clock subscribed for the time alone
     subscription: Subscription
+
+
+# Latched by ROS convention (tf2's static broadcaster, robot_state_publisher). Named, because DDS
+# does not tell a reader the history depth of a writer in another process: a transient-local
+# depth-1 publisher looks there like any other transient-local one.
+LATCHED_NAMES = ("/tf_static", "robot_description")
+
+
+def latched(name: str, offered: Sequence[Any]) -> bool:
+    """A topic whose publishers keep just their last message for later readers (/tf_static,
+    robot_description): what a client that subscribes late must be given too, as foxglove_bridge
+    does with transient-local topics."""
+    if name == LATCHED_NAMES[0] or name.rsplit("/", 1)[-1] == LATCHED_NAMES[1]:
+        return True
+    return bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL and q.depth == 1 for q in offered)
+
+
+class _Replay(foxglove.ServerListener):
+    """Calls back on each subscription, from the server's thread: the latched topics' last message."""
+
+    def __init__(self, replay: Callable[[str], None]) -> None:
+        self._replay = replay
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        self._replay(channel.topic)
 
 
 def _stderr(line: str) -> None:
@@ -98,6 +124,8 @@ class FoxgloveBridge:
         self._lock = threading.Lock()  # subscriptions: poll_topics vs. close
         self._closed = False
         self._sim_ns = 0  # the newest /clock received, ns
+        # Latched topics: their channel's log and the last message, given again to a late subscriber.
+        self._last: dict[str, tuple[Callable[..., None], bytes]] = {}
         self._clock_name = node.resolve_topic_name(contract.CLOCK.name)
         # A context of our own: channels made here reach this server only, and a process can
         # hold a bridge beside anything else that logs to foxglove's global context.
@@ -108,6 +136,7 @@ class FoxgloveBridge:
                 host=host,
                 port=port,
                 capabilities=[foxglove.Capability.Time],
+                server_listener=_Replay(self._replay),
                 context=self._context,
             )
         except RuntimeError as exc:  # taken since check_free, or a host name that does not resolve
@@ -166,8 +195,11 @@ class FoxgloveBridge:
         channel = self._channel(name, msgtype) if serve else None
         if channel is None and name != self._clock_name:
             return False
-        on_message = self._on_clock(channel) if name == self._clock_name else self._forward(name, channel)
         offered = [info.qos_profile for info in infos if info.topic_type == msgtype]
+        if name == self._clock_name:
+            on_message = self._on_clock(channel)
+        else:
+            on_message = self._forward(name, channel, keep_last=latched(name, offered))
         subscription = self.node.create_subscription(cls, name, on_message, adapted_qos(offered), raw=True)
         self._served[name] = _Served(name, msgtype, channel, subscription)
         if channel is not None:
@@ -186,12 +218,13 @@ class FoxgloveBridge:
 
     # -- the per-message path: one log call, nothing that can wait ---------------------------
 
-    def _forward(self, name: str, channel: foxglove.Channel | None) -> Callable[[bytes], None]:
+    def _forward(self, name: str, channel: foxglove.Channel | None, *, keep_last: bool) -> Callable[[bytes], None]:
         assert channel is not None
         # The channel's own log, not the Channel wrapper's: the wrapper's JSON and str checks
         # cost 0.35 us a message here, three times the call itself.
         log = channel.base.log
         counts = self.counts
+        last = self._last
 
         def on_message(data: bytes) -> None:
             if self._closed:
@@ -199,7 +232,22 @@ class FoxgloveBridge:
             log(data, self._sim_ns, None)
             counts[name] += 1
 
-        return on_message
+        def on_latched(data: bytes) -> None:
+            if self._closed:
+                return
+            last[name] = (log, data)
+            log(data, self._sim_ns, None)
+            counts[name] += 1
+
+        return on_latched if keep_last else on_message
+
+    def _replay(self, topic: str) -> None:
+        """A client subscribed to ``topic``: a latched one's last message again (to every subscriber
+        of it: a repeated /tf_static or robot_description changes nothing for the others)."""
+        kept = self._last.get(topic)
+        if kept is not None and not self._closed:
+            log, data = kept
+            log(data, self._sim_ns, None)
 
     def _on_clock(self, channel: foxglove.Channel | None) -> Callable[[bytes], None]:
         log = None if channel is None else channel.base.log

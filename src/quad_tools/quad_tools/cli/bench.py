@@ -35,6 +35,9 @@ MODES: dict[str, tuple[str, ...]] = {
     "the circle (a mission), composed, recorder off": ("--scenario", "circle", "--no-record"),
 }
 DEFAULT_ON, DEFAULT_OFF = "composed (default), recorder on", "composed (default), recorder off"
+# The default layout again with a viewer attached: each flight gets ports of its own (viewers()).
+VIEW = "composed (default), recorder on, --view (live view)"
+FOXGLOVE = "composed (default), recorder on, --foxglove (bridge)"
 MISSION = "the circle (a mission), composed, recorder off"
 ISOLATED_ON, ISOLATED_OFF = "isolated, recorder on", "isolated, recorder off"
 
@@ -122,6 +125,7 @@ def main(args: argparse.Namespace) -> int:
     report["split_us"] = _splits(runs, core.Stat)
     report["targets"] = [asdict(t) | {"met": t.met} for t in targets(runs, core)]
     report["camera"] = None if args.skip_camera else _camera(args)
+    report["view"] = None if args.skip_graph else _view(args)
     if not (args.skip_graph or args.skip_campaign):
         report["campaign"] = _campaign(args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -210,7 +214,7 @@ def _repeat(args: argparse.Namespace, core: Any, i: int) -> dict[str, Any]:
     if args.skip_graph:
         return run
     steps = round(args.duration * 500)
-    for mode, extra in MODES.items():
+    for mode, extra in {**MODES, **viewers()}.items():
         fly = core.fly_once(extra, duration=args.duration)
         run["graph"][mode] = {
             "us_per_step": fly.us_per_step,
@@ -229,6 +233,36 @@ def _repeat(args: argparse.Namespace, core: Any, i: int) -> dict[str, Any]:
         run["split_us"][f"{n} vehicles"] = fly.split
         _say(f"  swarm: {n} vehicles: {fly.us_per_step:.0f} us per step ({fly.real_time_factor:.2f}x real time)")
     return run
+
+
+def viewers() -> dict[str, tuple[str, ...]]:
+    """The default layout with the live view, and with the Foxglove bridge, on ports free now."""
+    from quad_tools.netports import free_port
+
+    web, grpc, ws = free_port(), free_port(), free_port()
+    return {
+        VIEW: ("--view", "--web-port", str(web), "--grpc-port", str(grpc), "--view-linger", "0"),
+        FOXGLOVE: ("--foxglove", str(ws)),
+    }
+
+
+def _view(args: argparse.Namespace) -> dict[str, Any]:
+    """The live view's callbacks per control step beside Simulator.step, each repeat measuring both."""
+    from quad_tools.bench.measure import Stat
+    from quad_tools.bench.view import view_cost
+
+    out: dict[str, Any] = {}
+    for camera in (False, True):
+        costs = [view_cost(steps=round(args.duration * 500), camera=camera) for _ in range(args.repeats)]
+        key = "camera" if camera else "no camera"
+        out[key] = {
+            "view_us": asdict(Stat.of([c.view_us for c in costs])),
+            "physics_us": asdict(Stat.of([c.physics_us for c in costs])),
+            "ratio": asdict(Stat.of([c.ratio for c in costs])),
+            "dropped_frames": [c.dropped_frames for c in costs],
+        }
+        _say(f"view ({key}): {out[key]['view_us']['median']:.1f} us per step, ratio {out[key]['ratio']['median']:.2f}")
+    return out
 
 
 def _campaign(args: argparse.Namespace) -> dict[str, Any]:
@@ -336,6 +370,13 @@ def targets(runs: list[dict[str, Any]], core: Any) -> list[Any]:
     def mission_controller(r: dict[str, Any]) -> float | None:
         return controller_side_us(r["split_us"].get(MISSION))
 
+    def added(mode: str) -> Callable[[dict[str, Any]], float | None]:
+        def extra(r: dict[str, Any]) -> float | None:
+            a, b = graph(mode)(r), graph(DEFAULT_ON)(r)
+            return None if a is None or b is None else a - b
+
+        return extra
+
     def beside(num: Callable[[dict[str, Any]], float | None], den: Callable[[dict[str, Any]], float | None]) -> str:
         a, b = median(num), median(den)
         return "-" if a is None or b is None else f"{a:.0f} us / {b:.0f} us"
@@ -394,6 +435,24 @@ def targets(runs: list[dict[str, Any]], core: Any) -> list[Any]:
             "recorder off) / one physics step",
             beside(mission_controller, physics(1)),
             "see the per-step split of the circle",
+        ),
+        # The viewers must not slow the flight much: what each adds to a control step of the
+        # default layout, in physics steps (its threads included: they share the two cores).
+        core.Target(
+            "the live view (fly --view)",
+            ratio(added(VIEW), physics(1)),
+            1.0,
+            "wall time per control step with --view minus without / one physics step",
+            beside(added(VIEW), physics(1)),
+            "the Rerun server's threads and the view's batches compete with the flight for the two cores",
+        ),
+        core.Target(
+            "the Foxglove bridge (fly --foxglove), no client",
+            ratio(added(FOXGLOVE), physics(1)),
+            1.0,
+            "wall time per control step with --foxglove minus without / one physics step",
+            beside(added(FOXGLOVE), physics(1)),
+            "every message of the step is handed to the bridge's channels",
         ),
     ]
 

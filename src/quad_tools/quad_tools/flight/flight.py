@@ -51,6 +51,7 @@ from .step_split import logged_split, step_split
 from .summary import Summary, summarize, summary_lines
 
 if TYPE_CHECKING:
+    from quad_tools.bridge.foxglove import FoxgloveBridge
     from quad_tools.view.live import LiveView
 
 SENSOR_RATE = 500.0
@@ -84,6 +85,7 @@ class FlightPlan:
     on_timeout: str = "stop"  # the simulator's policy, named in a stall's message
     tracking: Tracking | None = None  # a mission: how its tracking is scored (summary.json)
     view: ViewPlan | None = None  # --view: the live view's ports (view.rrd in out/)
+    foxglove: int | None = None  # --foxglove: the bridge's port (loopback), checked free already
 
     def __post_init__(self) -> None:
         if self.layout is Layout.ISOLATED and not self.intra_process:
@@ -149,6 +151,9 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
     # The recorder shares the monitor's node and executor: one observer process.
     recorder = None if not plan.record else Recorder(monitor, out / "bag", log=None, log_time=LogTime.SIM)
     view = None if plan.view is None else _live_view(monitor, plan, plan.view)
+    bridge = None if plan.foxglove is None else _bridge(monitor, plan.foxglove)
+    if bridge is not None:
+        _say(f"Foxglove bridge on {bridge.url}: open it in Foxglove or Lichtblick", plan, force=True)
 
     def received() -> int:
         return monitor.received + (recorder.message_count if recorder is not None else 0)
@@ -181,6 +186,8 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
             recorder.close()
         if view is not None:
             view.close()
+        if bridge is not None:
+            bridge.close()
         executor.remove_node(monitor)
         monitor.destroy_node()
         # Without it an EventsExecutor's native threads outlive the run: in a process that flies
@@ -261,6 +268,13 @@ def _live_view(monitor: Monitor, plan: FlightPlan, view: ViewPlan) -> LiveView:
         web_port=view.web_port,
         grpc_port=view.grpc_port,
     )
+
+
+def _bridge(monitor: Monitor, port: int) -> FoxgloveBridge:
+    """The Foxglove bridge on the monitor node (the recorder's too): every topic, as its raw bytes."""
+    from quad_tools.bridge.foxglove import FoxgloveBridge
+
+    return FoxgloveBridge(monitor, port=port, log=None)
 
 
 def _serve_view(view: LiveView, seconds: float | None, ctrl_c: CtrlC, *, linger: bool) -> None:

@@ -26,8 +26,10 @@ from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.formation import Formation, formation_positions
+from quad_tools.bridge import DEFAULT_PORT as FOXGLOVE_PORT
+from quad_tools.bridge import WHAT as FOXGLOVE_WHAT
 from quad_tools.errors import CliError
-from quad_tools.netports import port_number
+from quad_tools.netports import check_distinct, check_free, port_number
 from quad_tools.view.plan import GRPC_PORT, WEB_PORT, ViewPlan
 
 from . import missions
@@ -214,6 +216,17 @@ def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
         help="serve the view S wall seconds after the flight, then exit (default: until Ctrl-C)",
     )
 
+    bridge = parser.add_argument_group("Foxglove bridge (docs/foxglove.md)")
+    bridge.add_argument(
+        "--foxglove",
+        type=port_number,
+        nargs="?",
+        const=FOXGLOVE_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"serve every topic to Foxglove or Lichtblick on ws://127.0.0.1:PORT (default {FOXGLOVE_PORT})",
+    )
+
 
 def _view_plan(args: argparse.Namespace) -> ViewPlan | None:
     """--view's ports, checked free now: a taken port is one line before anything starts."""
@@ -223,6 +236,19 @@ def _view_plan(args: argparse.Namespace) -> ViewPlan | None:
 
     check_ports(args.web_port, args.grpc_port)
     return ViewPlan(args.web_port, args.grpc_port, args.view_linger)
+
+
+def _foxglove_port(args: argparse.Namespace) -> int | None:
+    """--foxglove's port, checked free and apart from the view's now, before anything starts."""
+    if args.foxglove is None:
+        return None
+    if args.view:
+        from quad_tools.view.server import GRPC, WEB
+
+        check_distinct([(FOXGLOVE_WHAT, args.foxglove), (WEB, args.web_port), (GRPC, args.grpc_port)])
+    check_free(args.foxglove, FOXGLOVE_WHAT)
+    port: int = args.foxglove
+    return port
 
 
 def graph_specs(
@@ -349,6 +375,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         on_timeout=args.on_timeout,
         tracking=scenario.tracking,
         view=_view_plan(args),
+        foxglove=_foxglove_port(args),
     )
     return plan
 
