@@ -343,3 +343,22 @@ def test_bag_play_of_a_flown_bag_delivers_every_message_in_order(tmp_path: Path,
     assert listener.odom == recorded  # every message, in the recorded order, re-sent steps included
     assert len(listener.clock) >= 2 and all(b >= a for a, b in zip(listener.clock, listener.clock[1:], strict=False))
     assert listener.clock[-1] > listener.clock[0]  # /clock advanced
+    # The bag is on sim time, so the player's clock is the flight's: 0 to 1 s, not an epoch.
+    # (An epoch would be ~1.8e18 ns; the last tick may run a few ms past the last message.)
+    assert 900_000_000 <= listener.clock[-1] <= 1_100_000_000, listener.clock[-1]
+
+
+def test_bag_info_of_the_papers_test_says_6_s(tmp_path: Path) -> None:
+    """What `make fly` records: a bag on sim time, as long as the flight (it was 1.4 s of wall time)."""
+    code, _, err = fly_to_end("--no-plot", out=tmp_path, timeout=600)
+    assert code == 0, err
+    info = subprocess.run(
+        [QUADSIM, "bag", "info", str(tmp_path / "bag")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ),
+    )
+    assert info.returncode == 0, info.stderr
+    assert "Duration:          6.000000000s" in info.stdout, info.stdout
+    assert "Start:             Jan  1 1970 00:00:00.000000000 (0.000000000)" in info.stdout
