@@ -65,8 +65,10 @@ typecheck: setup
 
 # The live view's test opens it in a real browser: Debian's headless Chromium, installed as
 # root when it is missing (a fresh CI machine has apt-get and no browser).
+# Not root (a workstation): a note, and that one test skips saying why.
 browser:
-	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+	@command -v chromium >/dev/null || { [ "$$(id -u)" != 0 ] && echo "note: no chromium and not root: the live view's browser test will skip"; } || \
+		{ apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 pytest: setup browser
 	$(BIN)/pytest $(PYTEST_ARGS)
