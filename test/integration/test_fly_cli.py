@@ -122,6 +122,8 @@ def test_fly_records_every_message_published(tmp_path: Path, layout: str) -> Non
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic in ("/tf", "/tf_static", "/robot_description"):
+                continue  # no header of their own (a String; a list of stamped transforms)
             stamp = msg.clock if channel.topic == "/clock" else msg.header.stamp
             stamps.setdefault(channel.topic, set()).add(stamp.sec * 10**9 + stamp.nanosec)
             if channel.topic == "/odom" and first_odom is None:
@@ -130,6 +132,7 @@ def test_fly_records_every_message_published(tmp_path: Path, layout: str) -> Non
     # Composed, the simulator logs to fly's stderr.
     published = published_counts(sim_log) if layout == "--isolated" else published_counts_in(err)
     assert published["/odom"] >= 1001
+    assert published["/tf"] == published["/odom"] and published["/tf_static"] == published["/robot_description"] == 1
     for topic, n in published.items():
         assert counts.get(topic, 0) == n, (topic, counts, published)  # lockstep: nothing lost, re-sends included
     for topic in ("/imu/data", "/setpoint", "/command/motor_speed"):
