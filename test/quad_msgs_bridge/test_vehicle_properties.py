@@ -34,7 +34,7 @@ from configmutations import (
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.units import DIMENSIONS, quantity, read_yaml
 from quad_msgs_bridge.vehicle import VehicleParams, load_vehicle, vehicle_from_mapping
 
@@ -347,7 +347,7 @@ def test_a_value_that_is_not_a_number_is_a_config_error_naming_the_key(where: Lo
     path, result = load(doc)
     assert isinstance(result, ConfigError)
     check_error(result, path, reported(where))
-    assert f"expected a number, got {value!r}" in str(result)
+    assert f"expected a number, got {excerpt(value)}" in str(result)
 
 
 @FAST

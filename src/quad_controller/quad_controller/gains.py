@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import quantity, read_yaml
 
@@ -75,7 +75,7 @@ def load_gains(path: str | Path) -> ControllerGains:
 
 def check_mapping(node: Any, allowed: tuple[str, ...], where: str, *, required: tuple[str, ...] | None = None) -> None:
     if not isinstance(node, Mapping):
-        raise ConfigError(f"{where}: expected a mapping with the keys {', '.join(allowed)}, got {node!r}")
+        raise ConfigError(f"{where}: expected a mapping with the keys {', '.join(allowed)}, got {excerpt(node)}")
     unknown = sorted(str(k) for k in set(node) - set(allowed))
     if unknown:
         raise ConfigError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(allowed)})")
@@ -86,7 +86,7 @@ def check_mapping(node: Any, allowed: tuple[str, ...], where: str, *, required: 
 
 def unit_value(node: Any, units: dict[str, float], where: str) -> float:
     if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
-        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
+        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {excerpt(node)}")
     if not isinstance(node["unit"], str) or node["unit"] not in units:  # a list or mapping is not hashable
         raise ConfigError(f"{where}: unit {node['unit']!r} not allowed here (allowed: {', '.join(units)})")
     value = node["value"]

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import read_yaml
 
@@ -61,7 +61,7 @@ class PositionGains:
         for name in ("kp", "vel_kp", "vel_ki", "vel_kd"):
             check_gain(name, getattr(self, name))
         if not (math.isfinite(self.max_speed) and self.max_speed > 0.0):
-            raise ConfigError(f"{self.source}: position.max_speed must be > 0 m/s, got {self.max_speed!r}")
+            raise ConfigError(f"{self.source}: position.max_speed must be > 0 m/s, got {excerpt(self.max_speed)}")
         check_tilt(self.max_tilt, self.source)
         if self.vel_integral_limit is not None and not self.vel_integral_limit > 0.0:
             raise ConfigError(f"{self.source}: position.vel_integral_limit must be > 0 m or null")
@@ -80,7 +80,7 @@ class PositionGains:
 
 def check_gain(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0.0:
-        raise ConfigError(f"position.{name} must be a finite number >= 0, got {value!r}")
+        raise ConfigError(f"position.{name} must be a finite number >= 0, got {excerpt(value)}")
     return float(value)
 
 
@@ -117,13 +117,13 @@ def position_gains_from_mapping(data: Any, *, source: str = "<memory>") -> Posit
     flags = {}
     for key in ("velocity", "acceleration", "attitude_lag"):
         if not isinstance(ff[key], bool):
-            raise ConfigError(f"{source}: feedforward.{key}: expected true or false, got {ff[key]!r}")
+            raise ConfigError(f"{source}: feedforward.{key}: expected true or false, got {excerpt(ff[key])}")
         flags[key] = ff[key]
     observer = data["disturbance_observer"]
     check_mapping(observer, _OBSERVER_KEYS, f"{source}: disturbance_observer")
     if not isinstance(observer["enabled"], bool):
         raise ConfigError(
-            f"{source}: disturbance_observer.enabled: expected true or false, got {observer['enabled']!r}"
+            f"{source}: disturbance_observer.enabled: expected true or false, got {excerpt(observer['enabled'])}"
         )
     tau = unit_value(observer["time_constant"], {"s": 1.0, "ms": 1e-3}, f"{source}: disturbance_observer.time_constant")
     wn = unit_value(ff["natural_frequency"], {"rad/s": 1.0}, f"{source}: feedforward.natural_frequency")

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from quad_msgs_bridge import contract
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import quantity, read_yaml
 from quad_msgs_bridge.vehicle import VehicleParams
@@ -99,7 +99,7 @@ class Scenario:
         if self.is_mission:
             raise ControllerError(f"{self.name}: a mission scenario has a trajectory, not setpoints")
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0.0:
-            raise ControllerError(f"scenario time must be a finite number >= 0 s, got {t!r}")
+            raise ControllerError(f"scenario time must be a finite number >= 0 s, got {excerpt(t)}")
         return Setpoint(z=_at(self.altitude, t), roll=_at(self.roll, t), pitch=_at(self.pitch, t), yaw=_at(self.yaw, t))
 
     def held_over(self, t: float) -> tuple[float, float]:
@@ -153,7 +153,7 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
     else:
         check_mapping(data, _TOP_KEYS, source)
     if not isinstance(data["name"], str) or not data["name"]:
-        raise ConfigError(f"{source}: name: expected a non-empty string, got {data['name']!r}")
+        raise ConfigError(f"{source}: name: expected a non-empty string, got {excerpt(data['name'])}")
 
     init = data["initial_state"]
     check_mapping(init, ("position", "rotor_speed"), f"{source}: initial_state")
@@ -167,7 +167,8 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
     if isinstance(speed_node, str):
         if speed_node not in _ROTOR_SPEED_WORDS:
             raise ConfigError(
-                f"{source}: initial_state.rotor_speed: expected hover, idle or {{value, unit}}, got {speed_node!r}"
+                f"{source}: initial_state.rotor_speed: expected hover, idle or {{value, unit}}, "
+                f"got {excerpt(speed_node)}"
             )
         rotor_speed = speed_node
     else:
@@ -213,7 +214,7 @@ def scenario_from_mapping(data: Any, *, source: str = "<memory>") -> Scenario:
 
 def _end_on(node: Any, where: str) -> tuple[str, ...]:
     if not isinstance(node, list) or not all(isinstance(e, str) for e in node):
-        raise ConfigError(f"{where}: expected a list of event names, e.g. [crash, flip], got {node!r}")
+        raise ConfigError(f"{where}: expected a list of event names, e.g. [crash, flip], got {excerpt(node)}")
     unknown = [e for e in node if e not in _END_EVENTS]
     if unknown:
         raise ConfigError(f"{where}: unknown event {unknown[0]!r} (allowed: {', '.join(_END_EVENTS)})")

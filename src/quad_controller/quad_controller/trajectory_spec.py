@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import DIMENSIONS, quantity
 
@@ -115,7 +115,7 @@ def reference_from_mapping(node: Any, *, where: str, duration: float | None, bas
 def _points(node: Any, where: str) -> list[tuple[float, float, float]]:
     """{value: [[x, y, z], ...], unit: m}: a list of points in one length unit (quantity() takes flat lists)."""
     if not isinstance(node, Mapping) or set(node) != {"value", "unit"} or not isinstance(node["value"], list):
-        raise ConfigError(f"{where}: expected {{value: [[x, y, z], ...], unit: m}}, got {node!r}")
+        raise ConfigError(f"{where}: expected {{value: [[x, y, z], ...], unit: m}}, got {excerpt(node)}")
     units = DIMENSIONS["length"]
     unit = node["unit"]
     if not isinstance(unit, str) or unit not in units:
@@ -124,10 +124,10 @@ def _points(node: Any, where: str) -> list[tuple[float, float, float]]:
     for i, point in enumerate(node["value"]):
         here = f"{where}[{i}]"
         if not isinstance(point, list) or len(point) != 3:
-            raise ConfigError(f"{here}: expected [x, y, z], got {point!r}")
+            raise ConfigError(f"{here}: expected [x, y, z], got {excerpt(point)}")
         for v in point:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ConfigError(f"{here}: expected finite numbers, got {point!r}")
+                raise ConfigError(f"{here}: expected finite numbers, got {excerpt(point)}")
         x, y, z = (float(v) * units[unit] for v in point)
         if z < 0.0:
             raise ConfigError(f"{here}: z = {z:g} m is below the ground (z = 0)")
@@ -150,7 +150,7 @@ def _periodic(kind: str, body: Mapping[str, Any], where: str, yaw: float, durati
     if kind == "circle":
         direction = body["direction"]
         if direction not in DIRECTIONS:
-            raise ConfigError(f"{where}.direction: expected one of {', '.join(DIRECTIONS)}, got {direction!r}")
+            raise ConfigError(f"{where}.direction: expected one of {', '.join(DIRECTIONS)}, got {excerpt(direction)}")
         radius = _number(body["radius"], "length", f"{where}.radius", positive=True)
         return circle(
             center=(center[0], center[1]),
@@ -186,7 +186,7 @@ def waypoint_file_path(name: str, base: Path | None) -> Path:
 def _waypoint_file(body: Mapping[str, Any], where: str, base: Path | None) -> Reference:
     name = body["file"]
     if not isinstance(name, str) or not name:
-        raise ConfigError(f"{where}.file: expected a waypoint file's name or path, got {name!r}")
+        raise ConfigError(f"{where}.file: expected a waypoint file's name or path, got {excerpt(name)}")
     try:
         path = waypoint_file_path(name, base)
     except ConfigError as exc:  # a file not found: say which scenario key names it

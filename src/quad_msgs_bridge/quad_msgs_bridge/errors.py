@@ -14,3 +14,15 @@ class ConfigError(BridgeError):
 
 class MessageError(BridgeError):
     """A ROS message violates the topic contract (size, names, finite values)."""
+
+
+EXCERPT_LIMIT = 80  # characters of bad input an error quotes: enough to recognise it, never a whole file
+
+
+def excerpt(value: object, limit: int = EXCERPT_LIMIT) -> str:
+    """``repr(value)``, cut to ``limit`` characters with how much was left out: what an error quotes of
+    bad input (``--scenario /etc/passwd`` once printed the whole file as its "got ...")."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text) - limit} more characters)"

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, excerpt
 
 _RPM = 2.0 * math.pi / 60.0  # rad/s per RPM
 
@@ -62,7 +62,7 @@ def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
     ``where`` names the file and key for the error message.
     """
     if not isinstance(node, Mapping) or set(node) != {"value", "unit"}:
-        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {node!r}")
+        raise ConfigError(f"{where}: expected a mapping {{value: ..., unit: ...}}, got {excerpt(node)}")
     units = DIMENSIONS[dimension]
     unit = node["unit"]
     if not isinstance(unit, str) or unit not in units:
@@ -77,9 +77,9 @@ def quantity(node: Any, dimension: str, *, where: str) -> float | list[float]:
 
 def _number(value: Any, *, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
+        raise ConfigError(f"{where}: expected a number, got {excerpt(value)}")
     if not abs(value) <= sys.float_info.max:  # NaN, +-inf, or an int beyond the float range
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+        raise ConfigError(f"{where}: expected a finite number, got {excerpt(value)}")
     return float(value)
 
 
@@ -124,7 +124,7 @@ def check_keys(node: Any, allowed: Iterable[str], where: str) -> None:
     """``node`` is a mapping with exactly the ``allowed`` keys; ConfigError naming the first offender."""
     allowed = set(allowed)
     if not isinstance(node, Mapping):
-        raise ConfigError(f"{where} expected a mapping with the keys {', '.join(sorted(allowed))}, got {node!r}")
+        raise ConfigError(f"{where} expected a mapping with the keys {', '.join(sorted(allowed))}, got {excerpt(node)}")
     unknown = sorted(str(k) for k in set(node) - allowed)
     if unknown:
         raise ConfigError(f"{where} unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
@@ -138,7 +138,7 @@ def file_name(data: Any, allowed: Iterable[str], source: str) -> str:
     check_keys(data, allowed, f"{source}:")
     name = data["name"]
     if not isinstance(name, str) or not name:
-        raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
+        raise ConfigError(f"{source}: name: expected a non-empty string, got {excerpt(name)}")
     return name
 
 
@@ -155,12 +155,12 @@ def read_section(node: Any, table: Mapping[str, tuple[str, int]], where: str) ->
         raw = node[key]
         if dimension == BOOL:
             if not isinstance(raw, bool):
-                raise ConfigError(f"{here}: expected true or false, got {raw!r}")
+                raise ConfigError(f"{here}: expected true or false, got {excerpt(raw)}")
             values[key] = raw
             continue
         if dimension == DIMENSIONLESS:
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-                raise ConfigError(f"{here}: expected a plain number (dimensionless), got {raw!r}")
+                raise ConfigError(f"{here}: expected a plain number (dimensionless), got {excerpt(raw)}")
             value: float | list[float] = _number(raw, where=here)
         else:
             value = quantity(raw, dimension, where=here)
@@ -169,7 +169,7 @@ def read_section(node: Any, table: Mapping[str, tuple[str, int]], where: str) ->
                 raise ConfigError(f"{here}: expected a single number, got a list")
             values[key] = value
         elif not isinstance(value, list) or len(value) != length:
-            raise ConfigError(f"{here}: expected a list of {length} numbers [x, y, z], got {raw!r}")
+            raise ConfigError(f"{here}: expected a list of {length} numbers [x, y, z], got {excerpt(raw)}")
         else:
             values[key] = tuple(value)
     return values

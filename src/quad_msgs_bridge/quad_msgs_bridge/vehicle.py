@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, excerpt
 from .units import quantity, read_yaml
 
 
@@ -198,7 +198,7 @@ def _rotors(node: Any, arm: float, source: str) -> tuple[Rotor, ...]:
         try:
             spin = Spin(entry["spin"])
         except ValueError:
-            raise ConfigError(f"{where}.spin: expected 'cw' or 'ccw', got {entry['spin']!r}") from None
+            raise ConfigError(f"{where}.spin: expected 'cw' or 'ccw', got {excerpt(entry['spin'])}") from None
         # Round away the 1e-17 residue of cos(90 deg) so lone-rotor torques are exactly zero.
         pos = (round(arm * math.cos(angle), 12), round(arm * math.sin(angle), 12), 0.0)
         rotors.append(Rotor(name=str(entry["name"]), position=pos, spin=spin))

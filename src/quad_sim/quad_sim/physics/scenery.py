@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.units import check_keys, file_name, read_yaml
 from quad_sim.errors import SimConfigError
@@ -189,7 +189,7 @@ def scenery_from_mapping(data: Any, *, source: str = "<memory>") -> Scenery:
     ground = _typed(data["ground"], "ground", "kind", _GROUND, source)
     objects = data["objects"]
     if not isinstance(objects, list):
-        raise ConfigError(f"{source}: objects: expected a list (empty for none), got {objects!r}")
+        raise ConfigError(f"{source}: objects: expected a list (empty for none), got {excerpt(objects)}")
     return Scenery(
         name=name,
         ground=ground,
@@ -202,7 +202,9 @@ def _typed(node: Any, where: str, tag: str, kinds: _Kinds, source: str) -> Any:
     """One ground or object, its record picked by its ``tag`` key."""
     allowed = ", ".join(sorted(kinds))
     if not isinstance(node, Mapping) or tag not in node:
-        raise ConfigError(f"{source}: {where}: expected a mapping with a {tag!r} (one of {allowed}), got {node!r}")
+        raise ConfigError(
+            f"{source}: {where}: expected a mapping with a {tag!r} (one of {allowed}), got {excerpt(node)}"
+        )
     kind = node[tag]
     if not isinstance(kind, str) or kind not in kinds:
         raise ConfigError(f"{source}: {where}.{tag}: {kind!r} is not one of {allowed}")
@@ -224,12 +226,12 @@ def _read_colours(raw: Any, count: int, where: str) -> Any:
 
     def one(node: Any, here: str) -> Colour:
         if not isinstance(node, list) or len(node) != 3 or not all(_finite(v) for v in node):
-            raise ConfigError(f"{here}: expected [r, g, b], three finite numbers in [0, 1], got {node!r}")
+            raise ConfigError(f"{here}: expected [r, g, b], three finite numbers in [0, 1], got {excerpt(node)}")
         r, g, b = (float(v) for v in node)
         return (r, g, b)
 
     if count == 1:
         return one(raw, where)
     if not isinstance(raw, list) or len(raw) != count:
-        raise ConfigError(f"{where}: expected a list of {count} colours [r, g, b], got {raw!r}")
+        raise ConfigError(f"{where}: expected a list of {count} colours [r, g, b], got {excerpt(raw)}")
     return tuple(one(node, f"{where}[{i}]") for i, node in enumerate(raw))

@@ -62,6 +62,17 @@ class BagInfo:
         return next((t for t in self.topics if t.name == name), None)
 
 
+RUN_BAG = "bag"  # where ``quadsim fly`` puts a run's bag: runs/<run>/bag
+
+
+def bag_dir(path: Path) -> Path:
+    """The bag a verb should read at ``path``: ``path`` itself, or ``path/bag`` for the run directory
+    that ``fly`` prints (no metadata.yaml or MCAP file of its own, a ``bag/`` inside)."""
+    if path.is_dir() and not (path / METADATA).exists() and (path / RUN_BAG).is_dir() and not any(path.glob("*.mcap")):
+        return path / RUN_BAG
+    return path
+
+
 def _reindex_hint(path: Path) -> str:
     return f"if recording was cut off, `quadsim bag reindex {path}` rebuilds it"
 
@@ -70,8 +81,10 @@ def load(path: Path, *, allow_summary: bool = False) -> BagInfo:
     """The bag at ``path``; CliError (one line) when it is missing, incomplete or unreadable.
 
     Without metadata.yaml, ``allow_summary`` lets ``info`` fall back to the
-    summary of the directory's one MCAP file, as ``ros2 bag info`` can.
+    summary of the directory's one MCAP file, as ``ros2 bag info`` can. A run directory
+    stands for its bag (bag_dir).
     """
+    path = bag_dir(path)
     if not path.exists():
         raise CliError(f"bag {path} does not exist")
     if not path.is_dir():

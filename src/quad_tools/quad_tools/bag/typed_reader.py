@@ -19,6 +19,8 @@ from rosbags.typesys.store import Typestore
 
 from quad_tools.errors import CliError
 
+from .bagfile import bag_dir
+
 
 @cache
 def typestore() -> Typestore:
@@ -27,7 +29,9 @@ def typestore() -> Typestore:
 
 
 def open_bag(path: Path) -> Reader:
-    """An open reader of the bag directory ``path``; CliError (one line) for anything that is not a readable bag."""
+    """An open reader of the bag directory ``path`` (or of a run directory's bag); CliError (one line) for
+    anything that is not a readable bag."""
+    path = bag_dir(path)
     if not path.exists():
         raise CliError(f"no bag at {path}: the directory does not exist")
     if not path.is_dir():

@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from quad_controller.position_gains import PARAMETER_NAMES as POSITION_NAMES
+from quad_msgs_bridge.errors import excerpt
 from quad_tools.errors import CliError
 
 AXES = ("altitude", "roll", "pitch", "yaw")
@@ -141,10 +142,10 @@ def sweep_from_mapping(data: Any, *, source: str, fly_options: Sequence[str]) ->
     data = check_top_keys(data, TOP_KEYS, source)
     scenario = data.get("scenario", "paper")
     if not isinstance(scenario, str) or not scenario:
-        raise CliError(f"{source}: scenario: expected a name or a path, got {scenario!r}")
+        raise CliError(f"{source}: scenario: expected a name or a path, got {excerpt(scenario)}")
     duration = data.get("duration")
     if duration is not None and not _positive(duration):
-        raise CliError(f"{source}: duration: expected a number of seconds > 0, got {duration!r}")
+        raise CliError(f"{source}: duration: expected a number of seconds > 0, got {excerpt(duration)}")
     return Sweep(
         scenario=scenario,
         duration=None if duration is None else float(duration),
@@ -168,10 +169,10 @@ def _grid(grid: Any, source: str) -> dict[str, list[float]]:
         if name not in CAMPAIGN_NAMES:
             raise CliError(f"{source}: grid: unknown gain {name!r} ({allowed_gains()})")
         if not isinstance(values, list) or not values:
-            raise CliError(f"{source}: grid: {name}: expected a non-empty list of values, got {values!r}")
+            raise CliError(f"{source}: grid: {name}: expected a non-empty list of values, got {excerpt(values)}")
         for v in values:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise CliError(f"{source}: grid: {name}: a gain is a finite number >= 0, got {v!r}")
+                raise CliError(f"{source}: grid: {name}: a gain is a finite number >= 0, got {excerpt(v)}")
         if len(set(values)) != len(values):
             raise CliError(f"{source}: grid: {name}: a value appears twice in {values!r}")
         out[str(name)] = [float(v) for v in values]
@@ -185,10 +186,10 @@ def allowed_gains() -> str:
 
 def _seeds(seeds: Any, source: str) -> list[int]:
     if not isinstance(seeds, list) or not seeds:
-        raise CliError(f"{source}: seeds: expected a non-empty list of integers, got {seeds!r}")
+        raise CliError(f"{source}: seeds: expected a non-empty list of integers, got {excerpt(seeds)}")
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise CliError(f"{source}: seeds: a seed is an integer >= 0, got {s!r}")
+            raise CliError(f"{source}: seeds: a seed is an integer >= 0, got {excerpt(s)}")
     if len(set(seeds)) != len(seeds):
         raise CliError(f"{source}: seeds: a seed appears twice in {seeds!r}")
     return list(seeds)
@@ -196,7 +197,7 @@ def _seeds(seeds: Any, source: str) -> list[int]:
 
 def _flag(value: Any, key: str, source: str) -> bool:
     if not isinstance(value, bool):
-        raise CliError(f"{source}: {key}: expected true or false, got {value!r}")
+        raise CliError(f"{source}: {key}: expected true or false, got {excerpt(value)}")
     return value
 
 
@@ -211,6 +212,6 @@ def _fly_options(options: Any, source: str, known: Sequence[str]) -> dict[str, A
         if dest not in known:
             raise CliError(f"{source}: fly: unknown option {name!r} (quadsim fly --help lists them)")
         if isinstance(value, (Mapping, list)):
-            raise CliError(f"{source}: fly: {name}: expected one value, got {value!r}")
+            raise CliError(f"{source}: fly: {name}: expected one value, got {excerpt(value)}")
         out[dest] = value
     return out

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from quad_msgs_bridge.errors import excerpt
 from quad_tools.errors import CliError
 from quad_tools.flight.summary import Summary
 
@@ -136,7 +137,9 @@ def _objective(objective: Any, source: str) -> dict[str, float]:
         if name not in FIGURES:
             raise CliError(f"{source}: objective: unknown figure {name!r} (allowed: {', '.join(FIGURES)})")
         if not _finite(weight) or weight == 0:
-            raise CliError(f"{source}: objective: {name}: a weight is a finite number other than 0, got {weight!r}")
+            raise CliError(
+                f"{source}: objective: {name}: a weight is a finite number other than 0, got {excerpt(weight)}"
+            )
         out[str(name)] = float(weight)
     return out
 
@@ -152,7 +155,7 @@ def _constraints(constraints: Any, source: str) -> dict[str, Bound]:
             raise CliError(f"{source}: constraints: {name}: expected {{min: A}}, {{max: B}} or both")
         for key, value in spec.items():
             if not _finite(value):
-                raise CliError(f"{source}: constraints: {name}: {key} must be a finite number, got {value!r}")
+                raise CliError(f"{source}: constraints: {name}: {key} must be a finite number, got {excerpt(value)}")
         bound = Bound(spec.get("min"), spec.get("max"))
         if bound.min is not None and bound.max is not None and not bound.min <= bound.max:
             raise CliError(f"{source}: constraints: {name}: min {bound.min} > max {bound.max}")

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 from quad_tools.bag.bagdata import output_dir, read_flight
+from quad_tools.bag.bagfile import bag_dir
 from quad_tools.errors import CliError
 from quad_tools.figures.campaign import campaign_kind, write_campaign_figures
 from quad_tools.figures.contact_sheet import write_contact_sheet
@@ -46,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
             raise CliError(f"--namespace is for a bag; {directory} is a sweep or tune directory")
         written = write_campaign_figures(directory, output_dir(directory, args.out or str(directory)))
     else:
-        bag = _bag_of(directory)
+        bag = bag_dir(directory)
         data = read_flight(bag, args.namespace)
         out = output_dir(bag, args.out)
         print(f"read {bag}: {len(data.odom.t)} odometry steps, {data.duration:.3f} s of sim time")
@@ -58,13 +59,6 @@ def main(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     return 0 if written else 1
-
-
-def _bag_of(directory: Path) -> Path:
-    """The bag of DIR: DIR itself, or DIR/bag for a run directory (a bag/ and no metadata.yaml of its own)."""
-    if not (directory / "metadata.yaml").is_file() and (directory / "bag" / "metadata.yaml").is_file():
-        return directory / "bag"
-    return directory
 
 
 def settle_time(bag: Path, namespace: str = "") -> float | None:

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from quad_tools.bag.bagdata import output_dir, read_flight, topic_name
+from quad_tools.bag.bagfile import bag_dir
 from quad_tools.errors import CliError
 from quad_tools.figures.camera_gif import gif_name, load_clip, write_clip
 from quad_tools.figures.camera_view import depth_scale
@@ -41,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    bag = Path(args.bag)
+    bag = bag_dir(Path(args.bag))  # the run directory fly prints, or a bag
     frame_times(0.0, 0.0, args.fps, args.speed)  # reject bad options before reading anything
     if args.topic is not None:
         return _render_topic(bag, args)

@@ -35,12 +35,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def find_bag(run: Path) -> Path:
     """RUN/bag, or RUN itself when it is a bag; one line naming RUN otherwise."""
+    from quad_tools.bag.bagfile import bag_dir
+
     if not run.exists():
         raise CliError(f"{run}: no such run directory")
-    if (run / "metadata.yaml").is_file():
-        return run
-    if (run / "bag" / "metadata.yaml").is_file():
-        return run / "bag"
+    bag = bag_dir(run)
+    if (bag / "metadata.yaml").is_file():
+        return bag
     raise CliError(f"{run}: holds no bag (neither {run / 'bag'}/metadata.yaml nor {run}/metadata.yaml)")
 
 

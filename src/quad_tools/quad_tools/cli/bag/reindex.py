@@ -29,7 +29,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
 
-from quad_tools.bag.bagfile import METADATA, BagInfo, load
+from quad_tools.bag.bagfile import METADATA, BagInfo, bag_dir, load
 from quad_tools.bag.recorder import schema_for
 from quad_tools.errors import CliError
 
@@ -223,6 +223,7 @@ def _connection(writer: Writer, channel: Channel, schema: Schema, old: BagInfo |
 
 
 def main(args: argparse.Namespace) -> int:
+    args.bag = bag_dir(args.bag)  # a run directory stands for its bag
     recovered = reindex(args.bag)
     for r in recovered:
         state = "complete" if r.had_footer else f"cut off; whole records end at byte {r.complete_bytes} of {r.size}"
