@@ -5,9 +5,6 @@ the clock message it answers, so in lockstep the position loop waits for the poi
 the step it is closing. The reference is a mission scenario's trajectory, or a RotorS waypoint
 file (``waypoints``, as steps or smoothed at ``smooth_speed``); ``offset`` moves it (a place in
 a formation). At start-up it is checked against the vehicle and the position loop's limits.
-
-The same point goes on /tf as the frame ``reference`` in ``odom`` (``quad0/reference`` in a
-swarm), so RViz, Foxglove and the live view show where the vehicle should be beside where it is.
 """
 
 from __future__ import annotations
@@ -22,7 +19,6 @@ from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import default_vehicle, resolve
-from quad_msgs_bridge.rotations import euler_to_quaternion
 from quad_msgs_bridge.runtime import run_node
 from quad_msgs_bridge.vehicle import load_vehicle
 
@@ -72,9 +68,6 @@ class TrajectoryNode(ComposableNode):
         self.pub = self.create_publisher(
             contract.TRAJECTORY.msg_type, contract.TRAJECTORY.name, contract.TRAJECTORY.publisher_qos
         )
-        self.tf = self.create_publisher(contract.TF.msg_type, contract.TF.name, contract.TF.publisher_qos)
-        namespace = self.get_namespace().strip("/")
-        self.frame = f"{namespace}/{contract.REFERENCE_FRAME}" if namespace else contract.REFERENCE_FRAME
         self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.CLOCK.qos)
         self.get_logger().info(f"playing the reference of {mission.name!r} for {mission.duration:g} s")
 
@@ -99,8 +92,6 @@ class TrajectoryNode(ComposableNode):
                 yaw_rate=point.yaw_rate,
             )
         )
-        where = conversions.FramePose(self.frame, point.position, euler_to_quaternion(0.0, 0.0, point.yaw))
-        self.tf.publish(conversions.tf_msg(stamp_ns=stamp_ns, frames=[(contract.WORLD_FRAME, where)]))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -26,7 +26,6 @@ BODY_FRAME = "base_link"
 IMU_FRAME = "imu_link"
 GPS_FRAME = "gps_link"  # at the body origin, like imu_link
 CAMERA_FRAME = "camera_optical"  # REP-103 optical: z forward, x right, y down; mounted on base_link
-REFERENCE_FRAME = "reference"  # a mission's reference point, on /tf beside base_link (trajectory_node)
 
 # A lockstep step is a handful of messages, but a recorder or monitor may lag
 # behind the chain by hundreds of steps on a loaded 2-core machine; a deep

@@ -14,6 +14,7 @@ class StubMonitor:
 
     def __init__(self) -> None:
         self.sim_time = 0.0
+        self.last_wall: float | None = None  # wall time of the newest step seen
         self.period_ns = 2_000_000  # the 500 Hz step
         self.records = {"": object()}
         self.entries: list[tuple[int, float, float | None]] = []
@@ -39,6 +40,7 @@ def run(
     for first in (True, False, False):
         clock[0] += 0.5
         monitor.sim_time += sim
+        monitor.last_wall = clock[0]
         monitor.entries = [(i, late, 0.1) for i in range(commands)]
         fly._falling_behind(monitor, args, outcome)  # type: ignore[arg-type]
         if first:
@@ -68,3 +70,22 @@ def test_late_commands_are_named(clock: list[float], capsys: pytest.CaptureFixtu
 
 def test_lockstep_never_warns(clock: list[float], capsys: pytest.CaptureFixture) -> None:
     assert run(None, sim=0.1, commands=10, late=5.0, clock=clock, capsys=capsys) == ""
+
+
+def test_the_time_after_the_last_step_is_not_falling_behind(clock: list[float], capsys: pytest.CaptureFixture) -> None:
+    """The last window of a 1x flight: its last step on time, then the drain's wall time with sim time standing."""
+    monitor, outcome = StubMonitor(), fly.Outcome()
+    args = argparse.Namespace(realtime=1.0, quiet=True)
+    for _ in range(3):  # on pace: 0.5 s of sim per 0.5 s of wall
+        clock[0] += 0.5
+        monitor.sim_time += 0.5
+        monitor.last_wall = clock[0]
+        monitor.entries = [(i, 0.0, 0.1) for i in range(250)]
+        fly._falling_behind(monitor, args, outcome)  # type: ignore[arg-type]
+    clock[0] += 0.2  # the last step comes on time...
+    monitor.sim_time += 0.2
+    monitor.last_wall = clock[0]
+    monitor.entries = [(i, 0.0, 0.1) for i in range(100)]
+    clock[0] += 1.0  # ...and the check comes a second later, while the last messages drain
+    fly._falling_behind(monitor, args, outcome)  # type: ignore[arg-type]
+    assert capsys.readouterr().err == ""

@@ -417,7 +417,11 @@ def _fly_composed(
 ) -> None:
     """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it."""
 
+    flying = [True]  # the timer may fire while the last messages drain: the progress line ends once
+
     def report() -> None:
+        if not flying[0]:
+            return
         _report_events(monitor, plan, outcome)
         _falling_behind(monitor, plan, outcome)
         _progress(monitor, duration, plan)
@@ -426,6 +430,7 @@ def _fly_composed(
     try:
         with ComposedGraph(specs, executor) as graph, collections_deferred():
             result = graph.run(ctrl_c.event)
+            flying[0] = False
             outcome.node_codes = {spec.key: 0 for spec in specs}
             outcome.node_codes["sim_node"] = result.code
             outcome.step_split = step_split(graph.nodes[0].cost, IntraProcess.of(monitor.context))  # type: ignore[attr-defined]
@@ -504,8 +509,9 @@ def _falling_behind(monitor: Monitor, plan: FlightPlan, outcome: Outcome) -> Non
 
 def _progress(monitor: Monitor, duration: float, plan: FlightPlan, end: str = "") -> None:
     t = monitor.sim_time
-    first = monitor.first_wall
-    rtf = t / (time.monotonic() - first) if first and t > 0 else 0.0
+    first, last = monitor.first_wall, monitor.last_wall
+    # The flight's own pace: up to the newest step, not the wall time spent after it.
+    rtf = t / (last - first) if first is not None and last is not None and last > first and t > 0 else 0.0
     # A terminal gets one line rewritten in place; a log file gets one line per report.
     tty = sys.stderr.isatty()
     line = f"  sim time {t:6.2f} / {duration:g} s   real-time factor {rtf:5.2f}x"

@@ -28,11 +28,15 @@ def falling_behind(pace: Pace, monitor: Monitor, realtime: float | None, now: fl
     """The warning line for the window since the last check, or None (on time, lockstep, or warned lately)."""
     recent = monitor.recent_lateness()
     sim = monitor.sim_time
+    # The window ends at the newest step's arrival, not now: after the last step of a flight the
+    # wall time goes on while sim time stands, which is no falling behind (measured: every
+    # --realtime 1 flight ended with a false "0.59x-0.71x" warning at 6.00 s).
+    stepped = monitor.last_wall if monitor.last_wall is not None else now
     last_wall, last_sim = pace.wall, pace.sim
-    pace.wall, pace.sim = now, sim
-    if realtime is None or sim <= last_sim or last_sim == 0.0:
+    pace.wall, pace.sim = stepped, sim
+    if realtime is None or sim <= last_sim or last_sim == 0.0 or stepped <= last_wall:
         return None  # lockstep, nothing new, or a window that holds the start-up wait
-    factor = (sim - last_sim) / (now - last_wall)
+    factor = (sim - last_sim) / (stepped - last_wall)
     steps = (sim - last_sim) / (monitor.period_ns * 1e-9) * len(monitor.records)
     without = max(0.0, 1.0 - len(recent) / steps) if steps else 0.0
     late = sorted(e[1] for e in recent)
