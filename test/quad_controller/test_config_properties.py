@@ -41,7 +41,7 @@ from hypothesis import strategies as st
 from quad_controller.errors import ControllerError
 from quad_controller.gains import ControllerGains, PIDGains, default_gains_path, load_gains
 from quad_controller.scenario import CHANNELS, Scenario, load_scenario, scenario_path
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import default_vehicle
 from quad_msgs_bridge.units import DIMENSIONS
 from quad_msgs_bridge.vehicle import load_vehicle
@@ -331,7 +331,7 @@ def test_a_value_that_is_not_a_number_is_a_config_error_naming_the_key(
     path, result = kind.load(doc)
     assert isinstance(result, ConfigError)
     check_error(result, path, kind.reported(loc))
-    assert re.search(r"expected a (finite )?number, got " + re.escape(repr(value)), str(result))
+    assert re.search(r"expected a (finite )?number, got " + re.escape(excerpt(value)), str(result))
 
 
 @pytest.mark.parametrize("kind", KINDS)

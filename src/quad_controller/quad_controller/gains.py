@@ -92,7 +92,7 @@ def unit_value(node: Any, units: dict[str, float], where: str) -> float:
     value = node["value"]
     # abs(value) <= max: not NaN or +-inf, nor an int beyond the float range (math.isfinite overflows on it).
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= sys.float_info.max:
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+        raise ConfigError(f"{where}: expected a finite number, got {excerpt(value)}")
     return float(value) * units[node["unit"]]
 
 
@@ -123,7 +123,7 @@ def gains_from_mapping(data: Any, *, source: str = "<memory>") -> ControllerGain
         v = quantity(data[key], "angle", where=f"{source}: {key}")
         if isinstance(v, list) or not lo < v < hi:
             raise ConfigError(
-                f"{source}: {key}: must be a single angle in ({lo / _DEG:g}, {hi / _DEG:g}) deg, got {v!r}"
+                f"{source}: {key}: must be a single angle in ({lo / _DEG:g}, {hi / _DEG:g}) deg, got {excerpt(v)}"
             )
         return v
 
@@ -131,7 +131,7 @@ def gains_from_mapping(data: Any, *, source: str = "<memory>") -> ControllerGain
     tau = quantity(data["filter"]["time_constant"], "time", where=f"{source}: filter.time_constant")
     if isinstance(tau, list) or not tau > 0.0:
         raise ConfigError(
-            f"{source}: filter.time_constant: must be a single time > 0 s (allowed (0, inf)), got {tau!r}"
+            f"{source}: filter.time_constant: must be a single time > 0 s (allowed (0, inf)), got {excerpt(tau)}"
         )
     return ControllerGains(
         **pids,

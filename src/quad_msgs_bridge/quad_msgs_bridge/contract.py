@@ -105,7 +105,7 @@ EVENTS = Topic(
 )
 
 # What a ROS viewer places things with (RViz, Foxglove, the live view). /tf and /tf_static are
-# global as tf2 has them; frames are prefixed by the vehicle's namespace in a swarm (quad_sim.frames).
+# global as tf2 has them; frames are prefixed by the vehicle's namespace in a swarm (quad_sim.world.frames).
 TF = Topic("/tf", TFMessage, RELIABLE, "odom -> base_link of every vehicle, every step, stamped with the step")
 TF_STATIC = Topic(
     "/tf_static",

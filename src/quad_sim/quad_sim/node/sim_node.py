@@ -36,12 +36,12 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 from quad_sim.errors import SimError
-from quad_sim.frames import vehicle_frames
-from quad_sim.physics.urdf import description_urdf
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.state import RigidBodyState, SensorFrame
+from quad_sim.world.description import description_urdf
 from quad_sim.world.factory import build_world
+from quad_sim.world.frames import vehicle_frames
 from quad_sim.world.vehicle_events import CollisionDetector, EventDetector, VehicleEvent
 
 from .lockstep import Hold, Pace, Verdict

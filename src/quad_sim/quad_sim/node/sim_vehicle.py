@@ -19,11 +19,11 @@ from quad_msgs_bridge import contract, conversions
 from quad_msgs_bridge.errors import MessageError
 from quad_msgs_bridge.runtime import RateLimitedLog
 from quad_msgs_bridge.vehicle import VehicleParams
-from quad_sim.frames import frame_prefix
 from quad_sim.sensors.barometer import Barometer
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.sensors.gps import Gps
 from quad_sim.state import RigidBodyState, SensorFrame
+from quad_sim.world.frames import frame_prefix
 from quad_sim.world.vehicle_events import EventDetector, VehicleEvent
 
 NAMESPACE_PREFIX = "quad"
@@ -94,7 +94,7 @@ class VehicleLink:
         self._log = log
         self._node = node
         self._ledger = ledger
-        # Frame ids of this vehicle's messages: the contract's, prefixed in a swarm (quad_sim.frames).
+        # Frame ids of this vehicle's messages: the contract's, prefixed in a swarm (quad_sim.world.frames).
         self.prefix = frame_prefix(namespace)
         self.body_frame = self.prefix + contract.BODY_FRAME
         self._imu_frame = self.prefix + contract.IMU_FRAME

@@ -16,7 +16,7 @@ import numpy as np
 import rerun as rr
 
 from quad_msgs_bridge.vehicle import VehicleParams
-from quad_sim.physics.urdf import description_urdf
+from quad_sim.world.description import description_urdf
 
 from .frames import Frame, FrameWorker
 from .layout import blueprint

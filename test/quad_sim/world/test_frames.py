@@ -11,10 +11,10 @@ from hypothesis import strategies as st
 
 from quad_msgs_bridge.rotations import euler_to_matrix, matrix_to_quaternion
 from quad_msgs_bridge.vehicle import VehicleParams
-from quad_sim.frames import OPTICAL_ROTATION, frame_prefix, vehicle_frames
 from quad_sim.sensors.camera import mount_rotation, optical_pose
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.state import rotation_matrix
+from quad_sim.world.frames import OPTICAL_ROTATION, frame_prefix, vehicle_frames
 
 
 def _matrix(q: tuple[float, float, float, float]) -> np.ndarray:
