@@ -81,9 +81,9 @@ def read(bag: Path) -> Recorded:
     return rec
 
 
-def fly(out: Path, sensors: Path, seed: int) -> Recorded:
+def fly(out: Path, sensors: Path, seed: int, *extra: str) -> Recorded:
     args = [QUADSIM, "fly", "--sensors", str(sensors), "--world", "checkerboard", "--duration", str(DURATION)]
-    args += ["--seed", str(seed), "--out", str(out), "--no-plot", "--quiet"]
+    args += ["--seed", str(seed), "--out", str(out), "--no-plot", "--quiet", *extra]
     done = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ))
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
@@ -106,9 +106,14 @@ def noisy_camera_suite(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def flights(tmp_path_factory: pytest.TempPathFactory, noisy_camera_suite: Path) -> dict[str, Recorded]:
     root = tmp_path_factory.mktemp("camera_flights")
     out = {}
-    for name, seed in (("first", 4), ("again", 4), ("other_seed", 5)):
+    for name, seed, extra in (
+        ("first", 4, ()),
+        ("again", 4, ()),
+        ("other_seed", 5, ()),
+        ("compressed", 4, ("--compress",)),
+    ):
         fresh_domain()  # no run sees the previous one's endpoints while their leases last
-        out[name] = fly(root / name, noisy_camera_suite, seed)
+        out[name] = fly(root / name, noisy_camera_suite, seed, *extra)
     return out
 
 
@@ -272,3 +277,23 @@ def test_tf_from_the_bag_puts_the_camera_where_the_simulator_renders_from(flight
     joint = next(j for j in ET.fromstring(description).findall("joint") if j.find("child").get("link") == "camera_link")  # type: ignore[union-attr]
     xyz = [float(v) for v in joint.find("origin").get("xyz").split()]  # type: ignore[union-attr]
     assert xyz == pytest.approx(static["camera_link"][1][:3, 3], abs=1e-15)
+
+
+def test_a_compressed_bag_holds_the_same_frames_in_far_fewer_bytes(flights: dict[str, Recorded]) -> None:
+    """fly --compress: MCAP's zstd chunks, read by rosbags (read() above) and by the mcap library.
+
+    Measured 2.7x here (17.9 MB -> 6.6 MB). Issue 21 asks for 3x, which zstd does not reach on these
+    frames at any level (2.85x at 15, 12x slower): the 32FC1 depth, half the bytes, compresses
+    poorly. The bound below guards what zstd level 3 gives, not the issue's target.
+    """
+    from bagsupport import topic_digests
+
+    first, compressed = flights["first"], flights["compressed"]
+    assert compressed.rgb == first.rgb and compressed.depth == first.depth
+    assert topic_digests(compressed.bag) == topic_digests(first.bag)  # every topic, the mcap library's reading
+    ratio = first.bag_bytes / compressed.bag_bytes
+    print(
+        f"camera bag: {first.bag_bytes / 1e6:.1f} MB plain, "
+        f"{compressed.bag_bytes / 1e6:.1f} MB compressed ({ratio:.1f}x)"
+    )
+    assert ratio >= 2.5

@@ -36,18 +36,22 @@ def write(path: Path, messages: int, *, fast: bool, compression: CompressionMode
     return appender
 
 
+@pytest.mark.parametrize("compression", [None, CompressionMode.STORAGE], ids=["plain", "zstd-chunks"])
 @pytest.mark.parametrize("messages", [0, 1, 50, 3000])  # 3000 x 4 messages: more than one chunk
-def test_the_same_bag_as_writer_write(tmp_path: Path, messages: int) -> None:
+def test_the_same_bag_as_writer_write(tmp_path: Path, messages: int, compression: CompressionMode | None) -> None:
     # The same directory name: rosbags writes it into the file.
-    assert write(tmp_path / "fast" / "bag", messages, fast=True).fast
-    write(tmp_path / "plain" / "bag", messages, fast=False)
+    assert write(tmp_path / "fast" / "bag", messages, fast=True, compression=compression).fast
+    write(tmp_path / "plain" / "bag", messages, fast=False, compression=compression)
     fast, plain = (next((tmp_path / d / "bag").glob("*.mcap")).read_bytes() for d in ("fast", "plain"))
     assert fast == plain
     meta = (tmp_path / "fast" / "bag" / "metadata.yaml").read_text()
     assert meta == (tmp_path / "plain" / "bag" / "metadata.yaml").read_text()
     if messages:
+        # The independent mcap reader decodes zstd chunks as well as plain ones.
         counts = read_mcap(next((tmp_path / "fast" / "bag").glob("*.mcap"))).counts
         assert counts == dict.fromkeys(KNOWN, messages)
+    if compression is not None and messages >= 50:
+        assert b"zstd" in fast  # the chunks say how they are compressed
 
 
 def test_a_bag_it_cannot_append_to_goes_through_writer_write(tmp_path: Path) -> None:

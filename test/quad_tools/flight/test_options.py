@@ -166,3 +166,13 @@ def test_a_foxglove_port_in_use_is_refused_before_anything_starts(tmp_path: Path
         ):
             plan_from_args(args)
     assert not (tmp_path / "run").exists()
+
+
+def test_compress_reaches_the_plan_and_needs_a_bag(tmp_path: Path) -> None:
+    from quad_tools.flight.options import plan_from_args
+
+    parse = build_parser().parse_args
+    assert plan_from_args(parse(["fly", "--compress", "--out", str(tmp_path / "a")])).compress is True
+    assert plan_from_args(parse(["fly", "--out", str(tmp_path / "b")])).compress is False
+    with pytest.raises(CliError, match=r"^--compress is for the bag; --no-record writes none$"):
+        plan_from_args(parse(["fly", "--compress", "--no-record", "--out", str(tmp_path / "c")]))

@@ -28,14 +28,19 @@ _CHUNK_LIMIT = 2**20
 
 
 class Appender:
-    """Writes messages into ``writer`` (an open rosbags MCAP Writer without compression)."""
+    """Writes messages into ``writer`` (an open rosbags MCAP Writer, its chunks plain or zstd).
+
+    Storage compression (MCAP's zstd chunks) leaves the message records as they are until a
+    chunk closes, so the fast path holds for it too; per-message or per-file compression would
+    not, and falls back to Writer.write.
+    """
 
     def __init__(self, writer: Writer) -> None:
         self._writer = writer
         storage = writer.storage
         self.fast = (
             isinstance(storage, McapWriter)
-            and writer.compression_mode == CompressionMode.NONE
+            and writer.compression_mode in (CompressionMode.NONE, CompressionMode.STORAGE)
             and all(hasattr(writer, a) for a in ("counts", "min_timestamp", "max_timestamp"))
             and all(hasattr(storage, a) for a in ("chunk", "channel_stats", "message_start_time", "message_end_time"))
         )

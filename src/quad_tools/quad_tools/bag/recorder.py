@@ -32,6 +32,7 @@ from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -144,7 +145,7 @@ class Recorder:
     The bag timestamp of a message is ``node``'s clock at receipt (wall time, or ROS
     time with use_sim_time), or with ``log_time=LogTime.SIM`` the newest /clock the
     recorder received (0 before the first; /clock is then subscribed even when it is
-    not recorded). Callbacks and ``close()`` may run in different
+    not recorded). ``compress``: zstd chunks (MCAP storage compression). Callbacks and ``close()`` may run in different
     threads. ``close()`` flushes and writes metadata.yaml; it is idempotent.
     """
 
@@ -158,6 +159,7 @@ class Recorder:
         discovery_period: float | None = DISCOVERY_PERIOD,
         log: Callable[[str], None] | None = _stderr,
         log_time: LogTime = LogTime.RECEIPT,
+        compress: bool = False,
     ) -> None:
         self.node = node
         self.log_time = log_time
@@ -176,6 +178,10 @@ class Recorder:
         self._last_chunk = time.monotonic()
 
         self._writer = Writer(self.out_dir, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compress:
+            # MCAP's own zstd chunk compression, as rosbag2's mcap storage presets write it: every
+            # MCAP reader opens it, and metadata.yaml still says no rosbag2-level compression.
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.set_custom_data("recorder", "quadsim bag record")
         self._writer.open()
         self._append = Appender(self._writer).append

@@ -78,6 +78,7 @@ class FlightPlan:
     layout: Layout = Layout.COMPOSED
     intra_process: bool = True  # composed: hand messages over in Python (False: through DDS)
     record: bool = True  # a bag in out/bag
+    compress: bool = False  # its MCAP chunks zstd-compressed
     plot: bool = True  # the paper's figures in out/ (needs the bag)
     quiet: bool = False  # no progress lines
     realtime: float | None = None  # None: lockstep; else the free-running real-time factor
@@ -90,6 +91,8 @@ class FlightPlan:
     def __post_init__(self) -> None:
         if self.layout is Layout.ISOLATED and not self.intra_process:
             raise CliError("--no-intra-process is for the composed layout; --isolated talks over DDS anyway")
+        if self.compress and not self.record:
+            raise CliError("--compress is for the bag; --no-record writes none")
         if self.plot and not self.record:
             object.__setattr__(self, "plot", False)  # the figures are drawn from the bag
 
@@ -149,7 +152,9 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         executor = IntraProcessExecutor(executor)
     executor.add_node(monitor)
     # The recorder shares the monitor's node and executor: one observer process.
-    recorder = None if not plan.record else Recorder(monitor, out / "bag", log=None, log_time=LogTime.SIM)
+    recorder = None
+    if plan.record:
+        recorder = Recorder(monitor, out / "bag", log=None, log_time=LogTime.SIM, compress=plan.compress)
     view = None if plan.view is None else _live_view(monitor, plan, plan.view)
     bridge = None if plan.foxglove is None else _bridge(monitor, plan.foxglove)
     if bridge is not None:

@@ -153,6 +153,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "hold its last command, or turn the motors to idle; the run then goes on free-running",
     )
     parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
+    parser.add_argument(
+        "--compress", action="store_true", help="zstd-compress the bag's MCAP chunks (a camera bag: 2.7x smaller)"
+    )
     parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
     layout = parser.add_mutually_exclusive_group()
     layout.add_argument(
@@ -368,6 +371,7 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         layout=Layout.ISOLATED if args.isolated else Layout.COMPOSED,
         intra_process=not args.no_intra_process,
         record=not args.no_record,
+        compress=args.compress,
         plot=not args.no_plot,
         quiet=args.quiet,
         realtime=args.realtime,

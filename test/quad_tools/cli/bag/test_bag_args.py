@@ -26,6 +26,7 @@ def test_sub_verbs_and_defaults() -> None:
     assert parser.parse_args(["bag", "reindex", "b"]).func is reindex.main
     args = parser.parse_args(["bag", "record", "-a", "-o", "out", "--use-sim-time"])
     assert args.func is record.main and args.all and args.output == Path("out") and args.use_sim_time
+    assert not args.compress and parser.parse_args(["bag", "record", "-a", "--compress"]).compress
 
 
 @pytest.mark.parametrize("argv", [["bag"], ["bag", "play", "b", "--rate", "0"], ["bag", "frobnicate"]])

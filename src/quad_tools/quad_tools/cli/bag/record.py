@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--use-sim-time", action="store_true", help="stamp messages with the newest /clock, not wall time"
     )
+    parser.add_argument(
+        "--compress", action="store_true", help="zstd-compress the MCAP chunks (camera bags shrink several times)"
+    )
     parser.add_argument("-x", "--exclude", nargs="+", default=[], metavar="TOPIC", help="topics not to record with -a")
 
 
@@ -72,6 +75,7 @@ def main(args: argparse.Namespace) -> int:
             topics=None if args.all else args.topics,
             exclude=(*DEFAULT_EXCLUDE, *args.exclude),
             log_time=LogTime.SIM if args.use_sim_time else LogTime.RECEIPT,
+            compress=args.compress,
         )
         try:
             print(f"Recording to '{out}'. Press Ctrl-C to stop.", file=sys.stderr, flush=True)
