@@ -26,3 +26,8 @@ def excerpt(value: object, limit: int = EXCERPT_LIMIT) -> str:
     if len(text) <= limit:
         return text
     return f"{text[:limit]}... ({len(text) - limit} more characters)"
+
+
+def one_line(text: object) -> str:
+    """``text`` with every run of whitespace (newlines too) made one space: PyYAML's errors span lines."""
+    return " ".join(str(text).split())

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from .errors import ConfigError, excerpt
+from .errors import ConfigError, excerpt, one_line
 
 _RPM = 2.0 * math.pi / 60.0  # rad/s per RPM
 
@@ -111,13 +111,15 @@ def read_yaml(path: str | Path, kind: str) -> Any:
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML ({exc})") from None
+        raise ConfigError(f"{path}: invalid YAML ({one_line(exc)})") from None
     except RecursionError:
         raise ConfigError(f"{path}: invalid YAML (nested too deeply)") from None
     except (ValueError, LookupError, AttributeError) as exc:
         # PyYAML's constructors let these through for scalars they cannot build:
         # 2020-13-01, !!float abc, !!int '', !!bool abc, !!timestamp abc, an int of 5000 digits.
-        raise ConfigError(f"{path}: invalid YAML (cannot construct a value: {type(exc).__name__}: {exc})") from None
+        raise ConfigError(
+            f"{path}: invalid YAML (cannot construct a value: {type(exc).__name__}: {excerpt(one_line(exc))})"
+        ) from None
 
 
 def check_keys(node: Any, allowed: Iterable[str], where: str) -> None:

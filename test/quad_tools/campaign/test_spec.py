@@ -82,7 +82,7 @@ def test_a_missing_or_broken_file(tmp_path: Path) -> None:
     with pytest.raises(CliError, match="cannot read"):
         load_sweep(tmp_path / "none.yaml", fly_options=FLY)
     (tmp_path / "bad.yaml").write_text("grid: [\n")
-    with pytest.raises(CliError, match="not valid YAML"):
+    with pytest.raises(CliError, match=r"bad\.yaml: invalid YAML \(while parsing"):
         load_sweep(tmp_path / "bad.yaml", fly_options=FLY)
 
 

@@ -22,10 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from quad_controller.position_gains import PARAMETER_NAMES as POSITION_NAMES
-from quad_msgs_bridge.errors import excerpt
+from quad_msgs_bridge.errors import ConfigError, excerpt
+from quad_msgs_bridge.units import read_yaml
 from quad_tools.errors import CliError
 
 AXES = ("altitude", "roll", "pitch", "yaw")
@@ -119,13 +118,12 @@ def load_sweep(path: str | Path, *, fly_options: Sequence[str]) -> Sweep:
 
 
 def read_spec(path: str | Path) -> Any:
-    """A SPEC file's YAML; CliError naming the file when it cannot be read or parsed."""
+    """A SPEC file's YAML; CliError naming the file when it cannot be read or parsed (the parameter
+    files' reader: not UTF-8, invalid or too deeply nested YAML are each one line)."""
     try:
-        return yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise CliError(f"{path}: cannot read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise CliError(f"{path}: not valid YAML: {getattr(exc, 'problem', None) or exc}") from None
+        return read_yaml(path, "SPEC")
+    except ConfigError as exc:
+        raise CliError(str(exc)) from None
 
 
 def check_top_keys(data: Any, keys: Sequence[str], source: str) -> Mapping[str, Any]:
