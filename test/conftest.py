@@ -3,6 +3,19 @@
 from __future__ import annotations
 
 import os
+import signal
+import sys
+
+# A non-interactive shell starts background jobs with SIGINT ignored, and a process that starts
+# ignoring it passes that on to every child: the tests that send SIGINT to a quadsim process
+# would then test nothing (issue 21 item 3). Said plainly, and undone for this run.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:  # an int 1 when inherited, not the enum
+    print(
+        "test/conftest.py: SIGINT was ignored in this test process (started from a non-interactive "
+        "background shell?); restored, so that the processes the tests start react to it",
+        file=sys.stderr,
+    )
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Before any rclpy import: rmw reads these at init.
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
