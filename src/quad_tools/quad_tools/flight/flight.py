@@ -41,6 +41,7 @@ from quad_tools.bag.recorder import LogTime, Recorder
 from quad_tools.errors import CliError
 from quad_tools.view.plan import ViewPlan
 
+from . import ledger
 from .composed import ComposedGraph, write_params_file
 from .diagnose import CHAIN, MISSION_CHAIN, Stall, find_stall, unseen_answer
 from .graph import Graph, NodeSpec, Running
@@ -116,6 +117,8 @@ class Outcome:
     node_codes: dict[str, int | None] = field(default_factory=dict)  # --composed: as processes would exit
     pace: Pace = field(default_factory=Pace)  # free-running: see _falling_behind
     step_split: dict[str, object] | None = None  # where a step's wall time went (step_split)
+    published: dict[str, int] | None = None  # the simulator's ledger, /-names (ledger.py)
+    missing: dict[str, dict[str, int]] = field(default_factory=dict)  # topics the bag lacks messages of
 
     @property
     def status(self) -> str:
@@ -123,7 +126,9 @@ class Outcome:
             return "interrupted"
         if self.failure is not None:
             return self.failure.status
-        return "controller_timeout" if self.stall is not None else "ok"
+        if self.stall is not None:
+            return "controller_timeout"
+        return ledger.INCOMPLETE if self.missing else "ok"
 
 
 def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
@@ -202,6 +207,14 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         rclpy.shutdown()
     outcome.interrupted |= ctrl_c.requested
     _report_events(monitor, plan, outcome)
+    if graph is not None:
+        outcome.published = ledger.from_log(graph.get("sim_node").log_path)
+    if recorder is not None and outcome.published is not None and plan.realtime is None:
+        # Lockstep promises the recorder every message; free-running makes no such promise.
+        outcome.missing = ledger.missing(outcome.published, recorder.counts)
+        if outcome.missing and not outcome.interrupted:
+            lost = ", ".join(f"{t} {m['recorded']} of {m['published']}" for t, m in outcome.missing.items())
+            _say(f"warning: the bag lacks messages the simulator published: {lost}", plan, force=True)
     data: dict[str, object] = {
         "scenario": plan.scenario,
         "duration": duration,
@@ -219,6 +232,8 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
+        "published": outcome.published,  # the simulator's own count per topic, re-sends included
+        "missing": outcome.missing,  # per topic, when the bag holds fewer: status incomplete
         "step_split_us": outcome.step_split if graph is None else logged_split(graph.get("sim_node").log_path),
     }
     wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
@@ -439,6 +454,7 @@ def _fly_composed(
             outcome.node_codes = {spec.key: 0 for spec in specs}
             outcome.node_codes["sim_node"] = result.code
             outcome.step_split = step_split(graph.nodes[0].cost, IntraProcess.of(monitor.context))  # type: ignore[attr-defined]
+            outcome.published = ledger.absolute(graph.nodes[0].published)  # type: ignore[attr-defined]
             # While the nodes exist (the executor may hold their events), and after a Ctrl-C too.
             _drain(executor, received)
             ctrl_c.check()  # a Ctrl-C ended the simulator's loop early
