@@ -36,13 +36,14 @@ from quad_msgs_bridge.runtime import (
 )
 from quad_msgs_bridge.vehicle import load_vehicle
 from quad_sim.errors import SimError
+from quad_sim.physics.scenery import LandingPad, object_name
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.description import description_urdf
 from quad_sim.world.factory import build_world
 from quad_sim.world.frames import vehicle_frames
-from quad_sim.world.vehicle_events import CollisionDetector, EventDetector, VehicleEvent
+from quad_sim.world.vehicle_events import CollisionDetector, EventDetector, SceneryCollisionDetector, VehicleEvent
 
 from .lockstep import Hold, Pace, Verdict
 from .sim_settings import PARAMETERS, LiveSettings, TimeoutPolicy, non_negative, positive, world_spec
@@ -117,6 +118,14 @@ class SimNode(ComposableNode):
         self._collisions: Callable[[int, list[RigidBodyState]], None] = (
             self._collisions_of(CollisionDetector([link.label for link in self.links]))
             if len(self.links) > 1
+            else lambda stamp_ns, states: None
+        )
+        # Bound once too: a world without objects (or with only a landing pad) has none to touch.
+        objects = [object_name(k, obj) for k, obj in enumerate(spec.scenery.objects)]
+        pads = [object_name(k, obj) for k, obj in enumerate(spec.scenery.objects) if isinstance(obj, LandingPad)]
+        self._scenery_hits: Callable[[int, list[RigidBodyState]], None] = (
+            self._scenery_hits_of(SceneryCollisionDetector([link.label for link in self.links], objects, pads), objects)
+            if len(objects) > len(pads)
             else lambda stamp_ns, states: None
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -253,12 +262,23 @@ class SimNode(ComposableNode):
                 for event in link.events(stamp_ns, state):
                     self._on_vehicle_event(event, link.namespace)
             self._collisions(stamp_ns, states)
+            self._scenery_hits(stamp_ns, states)
 
     def _collisions_of(self, detector: CollisionDetector) -> Callable[[int, list[RigidBodyState]], None]:
         def check(stamp_ns: int, states: list[RigidBodyState]) -> None:
             for i, j, event in detector.update(stamp_ns, self.fleet.contacts(), states):
                 pair = f"{self.links[i].label},{self.links[j].label}"
                 self._on_vehicle_event(event, "", extra={"vehicles": pair})
+
+        return check
+
+    def _scenery_hits_of(
+        self, detector: SceneryCollisionDetector, objects: Sequence[str]
+    ) -> Callable[[int, list[RigidBodyState]], None]:
+        def check(stamp_ns: int, states: list[RigidBodyState]) -> None:
+            for i, event in detector.update(stamp_ns, self.fleet.scenery_contacts(), states):
+                k = int(event.values["object"])
+                self._on_vehicle_event(event, self.links[i].namespace, extra={"object": objects[k]})
 
         return check
 

@@ -56,6 +56,10 @@ class PhysicsBackend(Protocol):
         """Pairs (i, j), i < j, of bodies that touch after the last step."""
         ...
 
+    def scenery_contacts(self) -> list[tuple[int, int]]:
+        """Pairs (vehicle i, object k of the world file's objects) that touch after the last step."""
+        ...
+
     def close(self) -> None:
         """Release the engine; further calls are undefined."""
         ...

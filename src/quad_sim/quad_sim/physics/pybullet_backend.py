@@ -146,6 +146,9 @@ class PyBulletBackend:
             if prepare is not None:
                 prepare(self._client)
             self._scenery = tuple(add_scenery(self._client, scenery))
+            # The objects' bodies (the ground, when there is one, comes first and is not an object).
+            objects = self._scenery[len(self._scenery) - len(scenery.objects) :]
+            self._objects = {body: k for k, body in enumerate(objects)}
             self._bodies = tuple(load_vehicles(self._client, params, start))
         except BaseException:
             self.close()
@@ -217,6 +220,20 @@ class PyBulletBackend:
             i, j = index.get(point[1]), index.get(point[2])
             if i is not None and j is not None and i != j:
                 pairs.add((min(i, j), max(i, j)))
+        return sorted(pairs)
+
+    def scenery_contacts(self) -> list[tuple[int, int]]:
+        """Pairs (vehicle i, object k) whose bodies touch, from the same one query as contacts()."""
+        if not self._objects:
+            return []
+        index = {body: i for i, body in enumerate(self._bodies)}
+        pairs = set()
+        for point in p.getContactPoints(physicsClientId=self._client):
+            a, b = point[1], point[2]
+            if a in index and b in self._objects:
+                pairs.add((index[a], self._objects[b]))
+            elif b in index and a in self._objects:
+                pairs.add((index[b], self._objects[a]))
         return sorted(pairs)
 
     def close(self) -> None:

@@ -104,5 +104,8 @@ class ReferenceBackend:
     def contacts(self) -> list[tuple[int, int]]:
         return []  # the bodies pass through each other
 
+    def scenery_contacts(self) -> list[tuple[int, int]]:
+        return []  # it has no scenery (factory.make_backend refuses one)
+
     def close(self) -> None:
         pass

@@ -157,6 +157,40 @@ class Scenery:
 
 EMPTY = Scenery("empty", PlainGround(), ())
 
+
+def object_name(i: int, obj: SceneObject) -> str:
+    """How messages name object i of a world file: its type and place in the file (``box 2``)."""
+    kind = {Box: "box", Pole: "pole", LandingPad: "landing_pad"}[type(obj)]
+    return f"{kind} {i}"
+
+
+def distance_to(obj: SceneObject, point: Vec3) -> float:
+    """How far ``point`` (m, world) is from the object's solid: 0 on or inside it."""
+    dx, dy, dz = (point[k] - obj.position[k] for k in range(3))
+    if isinstance(obj, Pole):
+        radial = max(math.hypot(dx, dy) - obj.radius, 0.0)
+        return math.hypot(radial, max(-dz, dz - obj.height, 0.0))
+    if isinstance(obj, Box):
+        half = (0.5 * obj.size[0], 0.5 * obj.size[1])
+        height = obj.size[2]
+    else:
+        half = (0.5 * obj.size, 0.5 * obj.size)
+        height = obj.thickness
+    c, s = math.cos(obj.yaw), math.sin(obj.yaw)
+    along, across = c * dx + s * dy, -s * dx + c * dy  # in the object's own axes
+    out = (max(abs(along) - half[0], 0.0), max(abs(across) - half[1], 0.0), max(-dz, dz - height, 0.0))
+    return math.sqrt(sum(v * v for v in out))
+
+
+def in_the_way(scenery: Scenery, point: Vec3, radius: float) -> str | None:
+    """The first object closer than ``radius`` to ``point`` (a body of that radius there would
+    overlap it), named as object_name does; None when the place is free."""
+    for i, obj in enumerate(scenery.objects):
+        if distance_to(obj, point) < radius:
+            return object_name(i, obj)
+    return None
+
+
 _Table = dict[str, tuple[str, int]]
 # Per ground kind and object type: the record, its quantities as key -> (dimension, length)
 # the way units.read_section takes them, and its colour key with how many colours it holds

@@ -6,6 +6,7 @@ world (the same noise, bit for bit) can be built in a test or a campaign without
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.physics.aero_config import load_effects
 from quad_sim.physics.factory import BackendKind, make_backend
-from quad_sim.physics.scenery import EMPTY, CheckerboardGround, PlainGround, Scenery
+from quad_sim.physics.scenery import EMPTY, CheckerboardGround, PlainGround, Scenery, in_the_way
 from quad_sim.sensors.barometer import Barometer
 from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
@@ -77,6 +78,7 @@ class BuiltWorld:
 def build_world(spec: WorldSpec) -> BuiltWorld:
     """The world of ``spec``; SimError (SimConfigError) naming what is wrong."""
     n = len(spec.positions)
+    check_clear(spec)
     seeds = np.random.SeedSequence(spec.seed).spawn(STREAMS_PER_VEHICLE * n)
     streams = [seeds[i : i + STREAMS_PER_VEHICLE] for i in range(0, len(seeds), STREAMS_PER_VEHICLE)]
     noises = [_noise(spec, spec.sensors.imu, i, imu) for i, (imu, _, _, _) in enumerate(streams)]
@@ -112,6 +114,22 @@ def build_world(spec: WorldSpec) -> BuiltWorld:
         world.close()
         raise
     return BuiltWorld(world, gps, baro, cameras)
+
+
+def check_clear(spec: WorldSpec) -> None:
+    """No vehicle starts inside a scenery object: SimConfigError naming the two (PyBullet would
+    push the body out of it at the first step, or leave it stuck)."""
+    body = spec.vehicle.body_size
+    radius = 0.5 * math.sqrt(sum(v * v for v in body))  # the body box's bounding sphere
+    for i, start in enumerate(_load_positions(spec)):
+        hit = in_the_way(spec.scenery, start, radius)
+        if hit is not None:
+            who = "the vehicle" if len(spec.positions) == 1 else f"vehicle {i}"
+            shown = ", ".join(f"{v:g}" for v in start)
+            raise SimConfigError(
+                f"{who} would start inside the world's {hit} ({spec.scenery.name}) at [{shown}] m: "
+                "move it or the object"
+            )
 
 
 def _load_positions(spec: WorldSpec) -> list[Position]:

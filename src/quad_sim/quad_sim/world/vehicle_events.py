@@ -223,5 +223,37 @@ class CollisionDetector:
         return events
 
 
+class SceneryCollisionDetector:
+    """Latched vehicle-scenery collisions: the first contact of each vehicle with each object, once
+    per reset(). ``objects`` names the world file's objects (scenery.object_name); those named in
+    ``surfaces`` (a landing pad: made to be landed on, like the ground) are not collisions."""
+
+    def __init__(self, names: Sequence[str], objects: Sequence[str], surfaces: Sequence[str] = ()) -> None:
+        self._names = tuple(names)
+        self._objects = tuple(objects)
+        self._surfaces = frozenset(surfaces)
+        self.reset()
+
+    def reset(self) -> None:
+        self._reported: set[tuple[int, int]] = set()
+
+    def update(
+        self, stamp_ns: int, pairs: Sequence[tuple[int, int]], states: Sequence[RigidBodyState]
+    ) -> list[tuple[int, VehicleEvent]]:
+        """(vehicle i, event) for each (vehicle, object) pair that touches now for the first time."""
+        events = []
+        for i, k in sorted(pairs):
+            obj = self._objects[k]
+            if (i, k) in self._reported or obj in self._surfaces:
+                continue
+            self._reported.add((i, k))
+            speed = math.hypot(*(float(v) for v in states[i].linear_velocity))
+            who = self._names[i]
+            message = f"collision at {_seconds(stamp_ns)}: {who} touched the world's {obj} at {speed:.2f} m/s"
+            values = {"speed": speed, "vehicle": float(i), "object": float(k)}
+            events.append((i, VehicleEvent(EventKind.COLLISION, stamp_ns, message, values)))
+        return events
+
+
 def _seconds(stamp_ns: int) -> str:
     return f"{stamp_ns / NS_PER_S:.3f} s"

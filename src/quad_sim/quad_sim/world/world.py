@@ -190,6 +190,10 @@ class World:
         """Pairs (i, j), i < j, of vehicles whose bodies touch now (the backend's contacts)."""
         return self._backend.contacts()
 
+    def scenery_contacts(self) -> list[tuple[int, int]]:
+        """Pairs (vehicle i, world-file object k) that touch now (the backend's scenery contacts)."""
+        return self._backend.scenery_contacts()
+
     def reset(self) -> list[SensorFrame]:
         """Every vehicle back to its initial state and rotor speed; time 0."""
         self._backend.reset(self._initial_states)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Mapping
 from datetime import datetime
 from pathlib import Path
 
@@ -381,7 +382,24 @@ def plan_from_args(args: argparse.Namespace) -> FlightPlan:
         view=_view_plan(args),
         foxglove=_foxglove_port(args),
     )
+    _check_starts(plan.specs[0].parameters)
     return plan
+
+
+def _check_starts(sim: Mapping[str, object]) -> None:
+    """No vehicle starts inside a scenery object: the simulator's own check on the simulator's own
+    reading of its parameters, done here so that it is one line before anything starts."""
+    from quad_msgs_bridge.paths import default_vehicle
+    from quad_sim.errors import SimError
+    from quad_sim.node.sim_settings import PARAMETERS, world_spec
+    from quad_sim.world.factory import check_clear
+
+    values = {name: param.default for name, param in PARAMETERS.items()} | dict(sim)
+    try:
+        vehicle = load_vehicle(str(values["params_file"] or default_vehicle()))
+        check_clear(world_spec(values, vehicle, resolve=resolve))
+    except (SimError, ConfigError) as exc:
+        raise CliError(str(exc)) from None
 
 
 def run_plan(plan: FlightPlan) -> int:
