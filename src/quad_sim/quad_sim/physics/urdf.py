@@ -34,8 +34,6 @@ def vehicle_urdf(params: VehicleParams) -> str:
     The rotors have no collision shapes: the box is what touches the ground, and the
     simulator relies on its half height as the resting height.
     """
-    ixx, iyy, izz = params.inertia
-    sx, sy, sz = params.body_size
     discs = []
     for i, (pos, sign) in enumerate(zip(params.rotor_positions, params.reaction_signs, strict=True)):
         material = "cw" if sign > 0 else "ccw"  # +1 reaction sign = clockwise rotor
@@ -47,29 +45,35 @@ def vehicle_urdf(params: VehicleParams) -> str:
             f'      <material name="{material}"/>\n'
             "    </visual>\n"
         )
+    inertial, body, collision = base_link_parts(params)
     return (
         '<?xml version="1.0"?>\n'
         f'<robot name="{params.name}">\n'
         f"{MATERIALS}"
         '  <link name="base_link">\n'
+        f"{inertial}{body}{''.join(discs)}{collision}"
+        "  </link>\n"
+        "</robot>\n"
+    )
+
+
+def base_link_parts(params: VehicleParams) -> tuple[str, str, str]:
+    """base_link's inertial, body visual and collision elements: the one source of both URDFs'
+    (quad_sim.world.description's robot_description has the engine's base_link, tested)."""
+    ixx, iyy, izz = params.inertia
+    sx, sy, sz = params.body_size
+    box = f'<geometry><box size="{number(sx)} {number(sy)} {number(sz)}"/></geometry>'
+    inertial = (
         "    <inertial>\n"
         '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
         f'      <mass value="{number(params.mass)}"/>\n'
         f'      <inertia ixx="{number(ixx)}" ixy="0" ixz="0" iyy="{number(iyy)}" iyz="0" izz="{number(izz)}"/>\n'
         "    </inertial>\n"
-        '    <visual name="body">\n'
-        '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-        f'      <geometry><box size="{number(sx)} {number(sy)} {number(sz)}"/></geometry>\n'
-        '      <material name="body"/>\n'
-        "    </visual>\n"
-        f"{''.join(discs)}"
-        "    <collision>\n"
-        '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-        f'      <geometry><box size="{number(sx)} {number(sy)} {number(sz)}"/></geometry>\n'
-        "    </collision>\n"
-        "  </link>\n"
-        "</robot>\n"
     )
+    origin = '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+    body = f'    <visual name="body">\n{origin}      {box}\n      <material name="body"/>\n    </visual>\n'
+    collision = f"    <collision>\n{origin}      {box}\n    </collision>\n"
+    return inertial, body, collision
 
 
 def write_urdf(params: VehicleParams, directory: str | Path) -> Path:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from quad_msgs_bridge.rotations import quaternion_to_euler
 from quad_msgs_bridge.vehicle import VehicleParams
-from quad_sim.physics.urdf import MATERIALS, ROTOR_DISC_THICKNESS, number
+from quad_sim.physics.urdf import MATERIALS, ROTOR_DISC_THICKNESS, base_link_parts, number
 from quad_sim.sensors.camera_config import CameraParams
 
 from .frames import CAMERA_LINK, FixedFrame, vehicle_frames
@@ -38,11 +38,9 @@ def _joint(frame: FixedFrame) -> str:
 def description_urdf(params: VehicleParams, camera: CameraParams | None = None, *, prefix: str = "") -> str:
     """robot_description: base_link as the engine has it, and a link on a fixed joint per frame.
 
-    ``prefix`` is the vehicle's frame prefix (``quad0/`` in a swarm, see quad_sim.frames), put
+    ``prefix`` is the vehicle's frame prefix (``quad0/`` in a swarm, see quad_sim.world.frames), put
     before every link name so the URDF's links are the frames /tf names.
     """
-    ixx, iyy, izz = params.inertia
-    sx, sy, sz = params.body_size
     rotors = dict(zip(params.rotor_names, params.reaction_signs.tolist(), strict=True))
     links = []
     for frame in vehicle_frames(params, camera, prefix=prefix):
@@ -66,25 +64,13 @@ def description_urdf(params: VehicleParams, camera: CameraParams | None = None, 
                 "    </visual>\n"
             )
         links.append(f'  <link name="{frame.child}">\n{visual}  </link>\n{_joint(frame)}')
+    inertial, body, collision = base_link_parts(params)
     return (
         '<?xml version="1.0"?>\n'
         f'<robot name="{params.name}">\n'
         f"{MATERIALS}"
         f'  <link name="{prefix}base_link">\n'
-        "    <inertial>\n"
-        '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-        f'      <mass value="{number(params.mass)}"/>\n'
-        f'      <inertia ixx="{number(ixx)}" ixy="0" ixz="0" iyy="{number(iyy)}" iyz="0" izz="{number(izz)}"/>\n'
-        "    </inertial>\n"
-        '    <visual name="body">\n'
-        '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-        f'      <geometry><box size="{number(sx)} {number(sy)} {number(sz)}"/></geometry>\n'
-        '      <material name="body"/>\n'
-        "    </visual>\n"
-        "    <collision>\n"
-        '      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-        f'      <geometry><box size="{number(sx)} {number(sy)} {number(sz)}"/></geometry>\n'
-        "    </collision>\n"
+        f"{inertial}{body}{collision}"
         "  </link>\n"
         f"{''.join(links)}"
         "</robot>\n"

@@ -8,7 +8,6 @@ and exit code 2, not a traceback from a server thread.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
 from quad_tools.bridge import DEFAULT_PORT, WHAT
@@ -36,7 +35,7 @@ def main(args: argparse.Namespace) -> int:
 
     from quad_tools.bridge.foxglove import FoxgloveBridge
 
-    from .bag.record import sigterm_as_interrupt
+    from .bag.record import close_shielded, sigterm_as_interrupt
     from .nodehelper import cli_node
 
     with sigterm_as_interrupt(), cli_node("quadsim_bridge") as cli:
@@ -48,13 +47,7 @@ def main(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             pass
         finally:
-            # A second Ctrl-C while closing must not leave the server half stopped.
-            previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
-            try:
-                bridge.close()
-            finally:
-                for sig, handler in previous.items():
-                    signal.signal(sig, handler)
+            close_shielded(bridge.close)  # not a server left half stopped
         print(
             f"Served {bridge.message_count} messages on {len(bridge.counts)} topics",
             file=sys.stderr,

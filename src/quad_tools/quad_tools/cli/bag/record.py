@@ -10,7 +10,7 @@ import argparse
 import signal
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
@@ -55,6 +55,17 @@ def sigterm_as_interrupt() -> Iterator[None]:
             signal.signal(sig, old)
 
 
+def close_shielded(close: Callable[[], None]) -> None:
+    """``close()`` with SIGINT and SIGTERM ignored: a second Ctrl-C while a bag or a server is
+    closing would cut it off half done."""
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        close()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def main(args: argparse.Namespace) -> int:
     if args.all == bool(args.topics):
         raise CliError("give either -a/--all or at least one TOPIC")
@@ -84,14 +95,7 @@ def main(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             pass
         finally:
-            # A second Ctrl-C (or a SIGTERM) while closing would cut the bag
-            # off: ignore both until the summary and metadata.yaml are on disk.
-            previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
-            try:
-                recorder.close()
-            finally:
-                for sig, handler in previous.items():
-                    signal.signal(sig, handler)
+            close_shielded(recorder.close)  # until the summary and metadata.yaml are on disk
         total = recorder.message_count
         print(f"Recorded {total} messages on {len(recorder.counts)} topics to '{out}'", file=sys.stderr, flush=True)
     return 0
