@@ -13,17 +13,26 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
+from rclpy.utilities import get_default_context
 
+from ..readers import note_birth
 from .endpoints import ClockFanout, IntraPublisher, LocalSubscription, is_time_source_callback, takes_info
 from .manager import IntraProcess
 
 
 class ComposableNode(Node):
     """A Node whose topics go intra-process between nodes of the same context (when enabled)."""
+
+    def __init__(self, node_name: str, *, context: Context | None = None, **kwargs: Any) -> None:
+        # The context's DDS participant comes up with its first node: how long discovery has had
+        # when the simulator starts (quad_msgs_bridge.readers.Settle).
+        note_birth(context or get_default_context())
+        super().__init__(node_name, context=context, **kwargs)
 
     def create_publisher(
         self,

@@ -26,6 +26,7 @@ from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.events import EventLevel, event_msg
 from quad_msgs_bridge.intra import ComposableNode
 from quad_msgs_bridge.paths import default_vehicle, resolve
+from quad_msgs_bridge.readers import born
 from quad_msgs_bridge.runtime import (
     EXIT_LOCKSTEP_TIMEOUT,
     EXIT_STARTUP,
@@ -46,13 +47,25 @@ from quad_sim.world.frames import vehicle_frames
 from quad_sim.world.vehicle_events import CollisionDetector, EventDetector, SceneryCollisionDetector, VehicleEvent
 
 from .lockstep import Hold, Pace, Verdict
-from .sim_settings import PARAMETERS, LiveSettings, TimeoutPolicy, non_negative, positive, world_spec
+from .outside import OutsideReaders
+from .sim_settings import (
+    PARAMETERS,
+    LiveSettings,
+    TimeoutPolicy,
+    non_negative,
+    positive,
+    reader_window,
+    window_for_camera,
+    world_spec,
+)
 from .sim_vehicle import Channel, VehicleLink, vehicle_namespaces
 
 
 class SimNode(ComposableNode):
     def __init__(self, *, context: Context | None = None, cli_args: list[str] | None = None) -> None:
         super().__init__("sim_node", context=context, cli_args=cli_args)
+        # When this process's participant came up: what discovery has had by the first step.
+        self._born = born(self.context, time.monotonic())
         for name, param in PARAMETERS.items():
             self.declare_parameter(
                 name, param.default, ParameterDescriptor(description=param.description, read_only=not param.live)
@@ -76,6 +89,12 @@ class SimNode(ComposableNode):
         # Its own bound: discovery on a loaded machine may take longer than a step may.
         self.startup_timeout = positive("startup_timeout", values["startup_timeout"])
         self.duration_ns = round(duration * 1e9)
+        try:
+            window = reader_window(values["reader_window"])
+            reader_timeout = positive("reader_timeout", values["reader_timeout"])
+            settle = non_negative("discovery_settle", values["discovery_settle"])
+        except SimError as exc:
+            raise ConfigError(str(exc)) from None
         self._pace = Pace(1.0 / sensor_rate)  # free-running: each step's wall deadline
         self._stop = threading.Event()  # set by run_node on Ctrl-C
         self._context_checked, self._context_up = -1.0, True
@@ -114,6 +133,20 @@ class SimNode(ComposableNode):
             if camera is not None:
                 link.add_camera(camera)
         self._publish_description([None if c is None else c.source.params for c in built.cameras])
+        camera_rates = [c.source.params.rate for c in built.cameras if c is not None]
+        window = window_for_camera(
+            window,
+            sensor_rate=sensor_rate,
+            camera_rate=max(camera_rates) if camera_rates else None,
+            camera_depth=contract.CAMERA_DEPTH,
+        )
+        # Lockstep promises readers outside the process every message (docs/topics-and-lockstep.md);
+        # free-running promises nothing and never waits for them.
+        self.outside = (
+            OutsideReaders(self, lambda: self.publishers, window=window, timeout=reader_timeout, settle=settle)
+            if self.lockstep
+            else None
+        )
         # Bound once: a lone vehicle has nothing to collide with.
         self._collisions: Callable[[int, list[RigidBodyState]], None] = (
             self._collisions_of(CollisionDetector([link.label for link in self.links]))
@@ -229,12 +262,17 @@ class SimNode(ComposableNode):
         fleet = self.fleet
         frames = fleet.frames
         stamp_ns = frames[0].stamp_ns
+        outside = self.outside
+        if outside is not None:
+            self._settle(outside, executor)
         self.publish(frames)
         self._wait_for_subscribers(executor, frames)
         self._sample_optional(stamp_ns)
         clock = time.perf_counter
         cost = self.cost
         links = self.links
+        gate = None if outside is None or not outside.gate.window else outside.gate
+        steps = 0
         while self._running():
             if self.duration_ns and stamp_ns >= self.duration_ns:
                 self.get_logger().info(f"reached {stamp_ns / 1e9:.3f} s of sim time")
@@ -243,6 +281,12 @@ class SimNode(ComposableNode):
             t0 = clock()
             self._wait(executor, stamp_ns, frames)
             t1 = clock()
+            if gate is not None:
+                # Every message of step k is out now (the chain answered it): no reader outside
+                # may be more than a window of steps behind.
+                steps += 1
+                gate.after_step(steps)
+                t1 = clock()
             try:
                 frames = fleet.step([link.command for link in links])
             except SimError as exc:
@@ -295,9 +339,15 @@ class SimNode(ComposableNode):
     def _flush(self, timeout: float = 10.0) -> None:
         """Stay until every reader acknowledged the last step: a writer that goes away
         takes its unacknowledged messages with it (measured: under load a recorder lost
-        the final step of a run)."""
+        the final step of a run). One deadline for them all, and a topic whose reader
+        outside stopped acknowledging is not waited for again."""
+        deadline = time.monotonic() + timeout
+        gate = None if self.outside is None else self.outside.gate
         for pub in self.publishers:
-            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+            if gate is not None and gate.is_stalled(pub.topic_name):
+                continue
+            left = max(deadline - time.monotonic(), 0.0)
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 self.get_logger().warning(f"{pub.topic_name}: not every reader acknowledged within {timeout:g} s")
 
     def _report_cost(self) -> None:
@@ -305,6 +355,22 @@ class SimNode(ComposableNode):
         n = max(self.cost["steps"], 1)
         parts = ", ".join(f"{k} {self.cost[k] / n * 1e6:.0f} us" for k in ("physics", "publish", "wait"))
         self.get_logger().info(f"per step: {parts} ({n:.0f} steps)")
+        if self.outside is not None and (self.outside.gate.waits or self.outside.settle_seconds):
+            gate = self.outside.gate
+            self.get_logger().info(
+                f"readers outside: discovery settled in {self.outside.settle_seconds:.3f} s; waited for "
+                f"acknowledgements at {gate.waits} windows of {gate.window} steps, {gate.seconds:.3f} s in all"
+            )
+
+    def _settle(self, outside: OutsideReaders, executor: Executor) -> None:
+        """Before step 0: let discovery of the readers already running finish (bounded), so they get the run."""
+        pending = outside.settle(executor, born=self._born, running=self._running)
+        if pending:
+            shown = ", ".join(pending[:4]) + (f" and {len(pending) - 4} more" if len(pending) > 4 else "")
+            self.get_logger().warning(
+                f"discovery: {shown} still not matched after {outside.settle_seconds:.1f} s "
+                f"(discovery_settle); starting anyway"
+            )
 
     def _wait_for_subscribers(self, executor: Executor, frames: list[SensorFrame]) -> None:
         """Hold t = 0 until the observers (a recorder, a monitor) are matched, so they miss nothing."""

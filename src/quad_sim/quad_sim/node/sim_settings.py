@@ -82,6 +82,11 @@ def event_kinds(name: str, value: Any) -> frozenset[EventKind]:
     return frozenset(kinds)
 
 
+# Between two waits a writer must keep what it published: half the depth of 1000 leaves room for
+# the re-sends of a long hold; the camera's 100 frames hold 500 steps up to 100 Hz.
+MAX_READER_WINDOW = 500
+
+
 @dataclass(frozen=True)
 class Param:
     default: object
@@ -108,6 +113,13 @@ PARAMETERS: dict[str, Param] = {
     "initial_rotor_speed": Param(0.0, "rad/s of every rotor at t = 0; below the idle speed means idle"),
     "wait_for_subscribers": Param(0, "before the first step, wait until odom has this many subscribers"),
     "startup_timeout": Param(30.0, "wall s to wait for wait_for_subscribers before giving up (exit 5)"),
+    "discovery_settle": Param(
+        3.0, "lockstep: at most this many wall s before the first step for discovery of running readers; 0 = none"
+    ),
+    "reader_window": Param(
+        250, "lockstep: steps between waits for reliable readers outside the process to acknowledge; 0 = never"
+    ),
+    "reader_timeout": Param(2.0, "wall s a reader outside may take to acknowledge before it is no longer waited for"),
     "duration": Param(0.0, "sim seconds to run, then exit 0; 0 runs until stopped"),
     "gui": Param(False, "open the PyBullet GUI (needs a display)"),
     "seed": Param(0, "seed of the sensor noise generator"),
@@ -185,6 +197,24 @@ def _limits(crash_speed: Any, flip_tilt_deg: Any) -> EventLimits:
     if not 0.0 < tilt <= 180.0:
         raise SimConfigError(f"flip_tilt must be in (0, 180] deg, got {flip_tilt_deg!r}")
     return EventLimits(crash_speed=speed, flip_tilt=math.radians(tilt))
+
+
+def reader_window(value: Any) -> int:
+    """Steps between acknowledgement waits: a whole number, and well under the writers' depth."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise SimConfigError(f"reader_window must be a whole number of steps >= 0, got {value!r}")
+    if value > MAX_READER_WINDOW:
+        raise SimConfigError(
+            f"reader_window must be at most {MAX_READER_WINDOW} steps (half the writers' depth), got {value!r}"
+        )
+    return value
+
+
+def window_for_camera(window: int, *, sensor_rate: float, camera_rate: float | None, camera_depth: int) -> int:
+    """The window of steps that fits a camera's writer history: at most half its depth of frames between waits."""
+    if not window or camera_rate is None:
+        return window
+    return max(1, min(window, int(camera_depth / 2 * sensor_rate / camera_rate)))
 
 
 def choice(name: str, value: object, allowed: list[str]) -> str:

@@ -41,7 +41,8 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
     # A worker killed mid-flight leaves what it had written: this attempt starts clean.
     shutil.rmtree(here / "bag", ignore_errors=True)
     (here / "summary.json").unlink(missing_ok=True)
-    argv = [*sweep.fly_argv(point), *gains_argv(point, here), "--out", str(here)]
+    # Each flight has a DDS domain of its own, where no reader waits: no time for discovery of one.
+    argv = [*sweep.fly_argv(point), *gains_argv(point, here), "--discovery-settle", "0", "--out", str(here)]
     parser = argparse.ArgumentParser(prog="quadsim fly")
     add_arguments(parser)
     args = parser.parse_args(argv)

@@ -147,6 +147,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="wall seconds for every node to appear before the first step (default 30); then fly ends with 5",
     )
     parser.add_argument(
+        "--discovery-settle",
+        type=_non_negative_float,
+        default=3.0,
+        metavar="S",
+        help="lockstep: at most S wall seconds before the first step for readers already running in other "
+        "processes to be discovered, so they get the run from step 0 (default 3; 0: start at once)",
+    )
+    parser.add_argument(
         "--on-timeout",
         choices=[p.value for p in TimeoutPolicy],
         default=TimeoutPolicy.STOP.value,
@@ -266,6 +274,7 @@ def graph_specs(
         "lockstep": lockstep,
         "lockstep_timeout": float(args.lockstep_timeout),
         "startup_timeout": float(args.startup_timeout),
+        "discovery_settle": float(args.discovery_settle),
         "on_timeout": str(args.on_timeout),
         "end_on": ",".join(scenario.end_on) or "none",
         "real_time_factor": float(args.realtime or 1.0),
