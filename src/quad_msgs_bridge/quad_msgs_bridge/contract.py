@@ -29,7 +29,8 @@ CAMERA_FRAME = "camera_optical"  # REP-103 optical: z forward, x right, y down; 
 
 # A lockstep step is a handful of messages, but a recorder or monitor may lag
 # behind the chain by hundreds of steps on a loaded 2-core machine; a deep
-# reliable history keeps it from losing any while the simulator runs ahead.
+# reliable history keeps it from losing any while the simulator runs ahead. A reader outside
+# the process is waited for every 250 steps (quad_msgs_bridge/readers.py), well within it.
 LOCKSTEP_DEPTH = 1000
 
 

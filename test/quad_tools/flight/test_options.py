@@ -176,3 +176,28 @@ def test_compress_reaches_the_plan_and_needs_a_bag(tmp_path: Path) -> None:
     assert plan_from_args(parse(["fly", "--out", str(tmp_path / "b")])).compress is False
     with pytest.raises(CliError, match=r"^--compress is for the bag; --no-record writes none$"):
         plan_from_args(parse(["fly", "--compress", "--no-record", "--out", str(tmp_path / "c")]))
+
+
+def test_the_readers_options_reach_the_simulator() -> None:
+    sim = specs()[0].parameters
+    assert (sim["discovery_settle"], sim["reader_window"]) == (3.0, 250)
+    sim = specs("--discovery-settle", "0", "--reader-window", "0")[0].parameters
+    assert (sim["discovery_settle"], sim["reader_window"]) == (0.0, 0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--reader-window", "501"], "expected 0 to 500 steps, got 501"),
+        (["--reader-window", "x" * 300], "expected a whole number of steps"),
+        (["--discovery-settle", "-1"], "discovery-settle"),
+    ],
+)
+def test_bad_readers_options_are_refused_in_one_line(
+    argv: list[str], match: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["fly", *argv])
+    err = capsys.readouterr().err
+    assert match in err
+    assert len(err.splitlines()[-1]) < 200  # the bad input is quoted as an excerpt

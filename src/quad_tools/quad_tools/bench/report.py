@@ -99,6 +99,7 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
         per = "-" if unit is None else f"{e['us_per_step']['median'] / unit['median']:.1f}x"
         lines.append(f"| {n} | {_fmt(e['us_per_step'], 0)} | {_fmt(e['real_time_factor'], 2)} | {per} |")
     lines += view_section(report.get("view"))
+    lines += readers_section(report.get("readers"))
     lines += camera_section(report.get("camera"), skipped="--skip-camera")
     lines += _campaign_table(report.get("campaign"))
     lines += ["", "## Physics alone (no ROS), 1 kHz physics, 500 Hz IMU", "", "| world | physics steps per second |"]
@@ -150,6 +151,31 @@ CAMERA_OFF_NOTE = (
     "path, so a flight without the camera costs what it did before the camera existed, and those targets "
     "show it."
 )
+
+
+def readers_section(readers: dict[str, Any] | None) -> list[str]:
+    """What the promise to readers outside the process costs (quad_tools.bench.readers)."""
+    lines = ["", "## Readers outside the process (lockstep)", ""]
+    if not readers:
+        return [*lines, "Not run (--skip-graph)."]
+    lines += [
+        "The paper's test in the default layout, four flights a repeat, back to back: the gate off "
+        "(`--reader-window 0 --discovery-settle 0`), the gate on with no reader outside "
+        "(`--discovery-settle 0`), the defaults (discovery's settle before step 0), and the defaults with a "
+        "logger in another process (reliable, keep-all, on /odom, /clock and /tf) started before the flight. "
+        "*vs gate off* is the ratio of us per step within each repeat (median). *waited* is the simulator's "
+        "own account of its waits for acknowledgements; the rest of a flight's extra time with a reader is "
+        "the writing to DDS for it (nothing is written to DDS without one) and the reader's own CPU.",
+        "",
+        "| flight | us per step | vs gate off | start-up, s | settle, s | windows waited | waited, s |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for case, e in readers.items():
+        lines.append(
+            f"| {case} | {_fmt(e['us_per_step'], 0)} | {_fmt(e.get('vs_gate_off'), 2)} | {_fmt(e['startup_time'], 2)} "
+            f"| {_fmt(e['settle_s'], 2)} | {_fmt(e['windows'], 0)} | {_fmt(e['waited_s'], 3)} |"
+        )
+    return lines
 
 
 def view_section(view: dict[str, Any] | None) -> list[str]:

@@ -126,6 +126,7 @@ def main(args: argparse.Namespace) -> int:
     report["targets"] = [asdict(t) | {"met": t.met} for t in targets(runs, core)]
     report["camera"] = None if args.skip_camera else _camera(args)
     report["view"] = None if args.skip_graph else _view(args)
+    report["readers"] = None if args.skip_graph else _readers(args)
     if not (args.skip_graph or args.skip_campaign):
         report["campaign"] = _campaign(args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -262,6 +263,24 @@ def _view(args: argparse.Namespace) -> dict[str, Any]:
             "dropped_frames": [c.dropped_frames for c in costs],
         }
         _say(f"view ({key}): {out[key]['view_us']['median']:.1f} us per step, ratio {out[key]['ratio']['median']:.2f}")
+    return out
+
+
+def _readers(args: argparse.Namespace) -> dict[str, Any]:
+    """The gate and the settle with no reader outside, and with one: medians over the repeats."""
+    from quad_tools.bench.measure import Stat
+    from quad_tools.bench.readers import CASES, reader_costs
+
+    repeats = [reader_costs(duration=args.duration) for _ in range(args.repeats)]
+    out: dict[str, Any] = {}
+    for case in CASES:
+        flights = [r[case] for r in repeats]
+        out[case] = {k: asdict(Stat.of([float(getattr(f, k)) for f in flights])) for k in asdict(flights[0])}
+        out[case]["vs_gate_off"] = asdict(Stat.of([r[case].us_per_step / r["gate off"].us_per_step for r in repeats]))
+        _say(
+            f"readers: {case}: {out[case]['us_per_step']['median']:.0f} us per step "
+            f"({out[case]['vs_gate_off']['median']:.2f}x gate off), waited {out[case]['waited_s']['median']:.3f} s"
+        )
     return out
 
 

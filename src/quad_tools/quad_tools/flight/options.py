@@ -15,12 +15,12 @@ from pathlib import Path
 
 from quad_controller.gains import load_gains
 from quad_controller.scenario import Scenario, load_scenario
-from quad_msgs_bridge.errors import ConfigError
+from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import localhost_default
 from quad_msgs_bridge.vehicle import load_vehicle
 from quad_sim.errors import SimConfigError
-from quad_sim.node.sim_settings import TimeoutPolicy
+from quad_sim.node.sim_settings import MAX_READER_WINDOW, TimeoutPolicy
 from quad_sim.node.sim_vehicle import vehicle_namespaces
 from quad_sim.physics.scenery import load_scenery
 from quad_sim.sensors.camera import Renderer
@@ -45,6 +45,16 @@ def _positive_float(text: str) -> float:
     value = _number(text)
     if not (math.isfinite(value) and value > 0.0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _steps(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of steps, got {excerpt(text)}") from None
+    if not 0 <= value <= MAX_READER_WINDOW:
+        raise argparse.ArgumentTypeError(f"expected 0 to {MAX_READER_WINDOW} steps, got {value}")
     return value
 
 
@@ -153,6 +163,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="lockstep: at most S wall seconds before the first step for readers already running in other "
         "processes to be discovered, so they get the run from step 0 (default 3; 0: start at once)",
+    )
+    parser.add_argument(
+        "--reader-window",
+        type=_steps,
+        default=250,
+        metavar="N",
+        help="lockstep: wait for reliable readers in other processes to acknowledge every N steps "
+        "(default 250, at most 500; 0: never)",
     )
     parser.add_argument(
         "--on-timeout",
@@ -275,6 +293,7 @@ def graph_specs(
         "lockstep_timeout": float(args.lockstep_timeout),
         "startup_timeout": float(args.startup_timeout),
         "discovery_settle": float(args.discovery_settle),
+        "reader_window": int(args.reader_window),
         "on_timeout": str(args.on_timeout),
         "end_on": ",".join(scenario.end_on) or "none",
         "real_time_factor": float(args.realtime or 1.0),
