@@ -69,6 +69,8 @@ class AckGate:
     slice_s: float = 0.005  # one blocking wait; short, so that nothing else is held for long
     seconds: float = 0.0  # wall time spent waiting
     waits: int = 0  # windows at which some reader outside was waited for
+    windows: int = 0  # windows checked
+    checked: float = 0.0  # wall time of every window, waits included: the gate's whole cost
     stalled: dict[str, _Stalled] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -84,6 +86,7 @@ class AckGate:
 
     def wait(self) -> None:
         """Wait for every publisher that has readers outside (not those that stalled)."""
+        entered = self.now()
         waited = False
         for pub in self.publishers():
             n = pub.outside_readers()
@@ -107,6 +110,8 @@ class AckGate:
                     break
             self.seconds += self.now() - start
         self.waits += waited
+        self.windows += 1
+        self.checked += self.now() - entered
 
     def is_stalled(self, topic: str) -> bool:
         return topic in self.stalled

@@ -355,11 +355,12 @@ class SimNode(ComposableNode):
         n = max(self.cost["steps"], 1)
         parts = ", ".join(f"{k} {self.cost[k] / n * 1e6:.0f} us" for k in ("physics", "publish", "wait"))
         self.get_logger().info(f"per step: {parts} ({n:.0f} steps)")
-        if self.outside is not None and (self.outside.gate.waits or self.outside.settle_seconds):
+        if self.outside is not None and (self.outside.gate.windows or self.outside.settle_seconds):
             gate = self.outside.gate
             self.get_logger().info(
                 f"readers outside: discovery settled in {self.outside.settle_seconds:.3f} s; waited for "
-                f"acknowledgements at {gate.waits} windows of {gate.window} steps, {gate.seconds:.3f} s in all"
+                f"acknowledgements at {gate.waits} windows of {gate.window} steps, {gate.seconds:.3f} s in all; "
+                f"the gate's {gate.windows} windows took {gate.checked * 1e3:.3f} ms"
             )
 
     def _settle(self, outside: OutsideReaders, executor: Executor) -> None:

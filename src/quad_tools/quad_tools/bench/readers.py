@@ -29,7 +29,7 @@ from pathlib import Path
 QUADSIM = str(Path(sys.executable).with_name("quadsim"))
 WAITED = re.compile(
     r"readers outside: discovery settled in ([0-9.]+) s; waited for acknowledgements at (\d+) windows "
-    r"of (\d+) steps, ([0-9.]+) s in all"
+    r"of (\d+) steps, ([0-9.]+) s in all; the gate's (\d+) windows took ([0-9.]+) ms"
 )
 CASES = ("gate off", "gate on", "settle", "outside reader")
 
@@ -41,6 +41,7 @@ class ReaderFlight:
     settle_s: float  # the simulator's own account: discovery's settle
     windows: int  # windows at which a reader outside was waited for
     waited_s: float  # wall time spent waiting for acknowledgements
+    gate_us_per_step: float  # the gate's whole wall time (its checks and waits), per step
 
 
 def _fly(extra: Sequence[str], *, duration: float, env: dict[str, str]) -> ReaderFlight:
@@ -52,13 +53,17 @@ def _fly(extra: Sequence[str], *, duration: float, env: dict[str, str]) -> Reade
             raise RuntimeError(f"{' '.join(args)} exited with {proc.returncode}:\n{proc.stderr[-2000:]}")
         summary = json.loads((out / "summary.json").read_text())
     found = WAITED.search(proc.stderr)
-    settle, windows, waited = (float(found[1]), int(found[2]), float(found[4])) if found else (0.0, 0, 0.0)
+    settle, windows, waited, gate_ms = (
+        (float(found[1]), int(found[2]), float(found[4]), float(found[6])) if found else (0.0, 0, 0.0, 0.0)
+    )
+    steps = max(int(summary["steps"]) - 1, 1)
     return ReaderFlight(
-        us_per_step=float(summary["wall_time"]) / max(int(summary["steps"]) - 1, 1) * 1e6,
+        us_per_step=float(summary["wall_time"]) / steps * 1e6,
         startup_time=float(summary.get("startup_time") or 0.0),
         settle_s=settle,
         windows=windows,
         waited_s=waited,
+        gate_us_per_step=gate_ms * 1e3 / steps,
     )
 
 
@@ -90,14 +95,19 @@ def _logger(env: dict[str, str]) -> subprocess.Popen[bytes]:
     return logger
 
 
-def reader_costs(*, duration: float) -> dict[str, ReaderFlight]:
-    """One repeat: each case once, the outside reader stopped by its pid afterwards."""
+def reader_costs(*, duration: float, repeat: int = 0) -> dict[str, ReaderFlight]:
+    """One repeat: each case once, the outside reader stopped by its pid afterwards.
+
+    The gate off and on swap places from one repeat to the next: a few per cent between two
+    flights in a row is the machine, and should not read as the gate's cost."""
     env = dict(os.environ)
-    flights = {
-        "gate off": _fly(("--reader-window", "0", "--discovery-settle", "0"), duration=duration, env=env),
-        "gate on": _fly(("--discovery-settle", "0"), duration=duration, env=env),
-        "settle": _fly((), duration=duration, env=env),
+    pair = {
+        "gate off": ("--reader-window", "0", "--discovery-settle", "0"),
+        "gate on": ("--discovery-settle", "0"),
     }
+    order = list(pair) if repeat % 2 == 0 else list(reversed(pair))
+    flights = {case: _fly(pair[case], duration=duration, env=env) for case in order}
+    flights["settle"] = _fly((), duration=duration, env=env)
     logger = _logger(env)
     try:
         flights["outside reader"] = _fly((), duration=duration, env=env)

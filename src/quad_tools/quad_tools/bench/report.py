@@ -164,15 +164,18 @@ def readers_section(readers: dict[str, Any] | None) -> list[str]:
         "(`--discovery-settle 0`), the defaults (discovery's settle before step 0), and the defaults with a "
         "logger in another process (reliable, keep-all, on /odom, /clock and /tf) started before the flight. "
         "*vs gate off* is the ratio of us per step within each repeat (median). *waited* is the simulator's "
-        "own account of its waits for acknowledgements; the rest of a flight's extra time with a reader is "
-        "the writing to DDS for it (nothing is written to DDS without one) and the reader's own CPU.",
+        "own account of its waits for acknowledgements, and *gate* the wall time of its every window (checks "
+        "and waits) per step; the rest of a flight's extra time with a reader is the writing to DDS for it "
+        "(nothing is written to DDS without one) and the reader's own CPU on the two cores.",
         "",
-        "| flight | us per step | vs gate off | start-up, s | settle, s | windows waited | waited, s |",
-        "|---|---|---|---|---|---|---|",
+        "| flight | us per step | vs gate off | gate, us per step | start-up, s | settle, s | windows waited "
+        "| waited, s |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for case, e in readers.items():
         lines.append(
-            f"| {case} | {_fmt(e['us_per_step'], 0)} | {_fmt(e.get('vs_gate_off'), 2)} | {_fmt(e['startup_time'], 2)} "
+            f"| {case} | {_fmt(e['us_per_step'], 0)} | {_fmt(e.get('vs_gate_off'), 2)} "
+            f"| {_fmt(e.get('gate_us_per_step'), 2)} | {_fmt(e['startup_time'], 2)} "
             f"| {_fmt(e['settle_s'], 2)} | {_fmt(e['windows'], 0)} | {_fmt(e['waited_s'], 3)} |"
         )
     return lines

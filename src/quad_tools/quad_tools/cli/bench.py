@@ -271,7 +271,7 @@ def _readers(args: argparse.Namespace) -> dict[str, Any]:
     from quad_tools.bench.measure import Stat
     from quad_tools.bench.readers import CASES, reader_costs
 
-    repeats = [reader_costs(duration=args.duration) for _ in range(args.repeats)]
+    repeats = [reader_costs(duration=args.duration, repeat=i) for i in range(args.repeats)]
     out: dict[str, Any] = {}
     for case in CASES:
         flights = [r[case] for r in repeats]
