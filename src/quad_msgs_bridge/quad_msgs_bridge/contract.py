@@ -48,8 +48,16 @@ RELIABLE = _reliable(LOCKSTEP_DEPTH, DurabilityPolicy.VOLATILE)
 # can see a new reader before that reader accepts its data, so without this an
 # observer could miss the first step of a run. Volatile readers still match.
 PUBLISHED = _reliable(LOCKSTEP_DEPTH, DurabilityPolicy.TRANSIENT_LOCAL)
-# What observers (a monitor, a recorder, the tests) subscribe with: the backlog too.
-OBSERVER = PUBLISHED
+# What observers (a monitor, a recorder, the tests) subscribe with: the backlog too, and keep-all.
+# DDS acknowledges receipt, not reading: a keep-last reader whose callbacks fall more than its depth
+# behind overwrites its own oldest messages whatever the writer waits for (measured: with the
+# isolated layout under load, fly's recorder lost 80-690 of 3001 steps mid-flight at depth 1000).
+OBSERVER = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    depth=LOCKSTEP_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 # rclpy's own time source subscribes best effort, volatile, depth 1; a reliable
 # transient-local publisher serves it and our subscribers alike.
 CLOCK_QOS = RELIABLE

@@ -157,6 +157,14 @@ def check_values(ns: argparse.Namespace, leaf: argparse.ArgumentParser) -> None:
                 assert v in action.choices, (action.dest, v)
 
 
+def accepts(check: Any, word: str) -> bool:
+    try:
+        check(word)
+    except argparse.ArgumentTypeError:
+        return False
+    return True
+
+
 def asks_for_help(argv: list[str]) -> bool:
     """Only a word like -h, -th or --he(lp) can print help (argparse stops at ``--``)."""
     words = argv[: argv.index("--")] if "--" in argv else argv
@@ -219,7 +227,9 @@ def valid_argv(draw: st.DrawFn, path: tuple[str, ...], leaf: argparse.ArgumentPa
                 try:
                     action.type(word)
                 except argparse.ArgumentTypeError:  # a check that takes whole numbers only (--vehicles, ports)
-                    word = str(draw(st.integers(1, 65535)))
+                    # ... in a range of its own: ports up to 65535, a window of steps up to 500.
+                    candidates = (str(draw(st.integers(1, hi))) for hi in (65535, 500, 1))
+                    word = next(w for w in candidates if accepts(action.type, w))
                 words.append(word)
         else:
             words = draw(st.lists(WORD, min_size=1, max_size=3)) if action.nargs in ("+", "*") else [draw(WORD)]
