@@ -282,9 +282,9 @@ def test_tf_from_the_bag_puts_the_camera_where_the_simulator_renders_from(flight
 def test_a_compressed_bag_holds_the_same_frames_in_far_fewer_bytes(flights: dict[str, Recorded]) -> None:
     """fly --compress: MCAP's zstd chunks, read by rosbags (read() above) and by the mcap library.
 
-    Measured 2.7x here (17.9 MB -> 6.6 MB). Issue 21 asks for 3x, which zstd does not reach on these
-    frames at any level (2.85x at 15, 12x slower): the 32FC1 depth, half the bytes, compresses
-    poorly. The bound below guards what zstd level 3 gives, not the issue's target.
+    At least 3x smaller, as issue 21 asks. Measured: 2.7x with rosbags' own 1 MB chunks at zstd
+    level 3 (17.9 MB -> 6.6 MB), 3.35x with the 8 MB chunks at level 9 the recorder writes now
+    (quad_tools.bag.mcap_append.COMPRESSED_CHUNK_BYTES): consecutive frames share a chunk.
     """
     from bagsupport import topic_digests
 
@@ -296,4 +296,4 @@ def test_a_compressed_bag_holds_the_same_frames_in_far_fewer_bytes(flights: dict
         f"camera bag: {first.bag_bytes / 1e6:.1f} MB plain, "
         f"{compressed.bag_bytes / 1e6:.1f} MB compressed ({ratio:.1f}x)"
     )
-    assert ratio >= 2.5
+    assert ratio >= 3.0

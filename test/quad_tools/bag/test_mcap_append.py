@@ -43,7 +43,13 @@ def test_the_same_bag_as_writer_write(tmp_path: Path, messages: int, compression
     assert write(tmp_path / "fast" / "bag", messages, fast=True, compression=compression).fast
     write(tmp_path / "plain" / "bag", messages, fast=False, compression=compression)
     fast, plain = (next((tmp_path / d / "bag").glob("*.mcap")).read_bytes() for d in ("fast", "plain"))
-    assert fast == plain
+    if compression is None:
+        assert fast == plain
+    else:
+        # Compressed, the fast path writes larger chunks at a higher level (COMPRESSED_CHUNK_BYTES):
+        # other bytes, the same records in them.
+        assert records(tmp_path / "fast" / "bag") == records(tmp_path / "plain" / "bag")
+        assert len(fast) <= len(plain)
     meta = (tmp_path / "fast" / "bag" / "metadata.yaml").read_text()
     assert meta == (tmp_path / "plain" / "bag" / "metadata.yaml").read_text()
     if messages:
@@ -52,6 +58,30 @@ def test_the_same_bag_as_writer_write(tmp_path: Path, messages: int, compression
         assert counts == dict.fromkeys(KNOWN, messages)
     if compression is not None and messages >= 50:
         assert b"zstd" in fast  # the chunks say how they are compressed
+
+
+def records(bag: Path) -> list[tuple[str, int, int, bytes]]:
+    """Every message record of a bag, in file order: topic, log and publish time, data."""
+    from mcap.reader import make_reader
+
+    with next(bag.glob("*.mcap")).open("rb") as f:
+        return [
+            (channel.topic, message.log_time, message.publish_time, message.data)
+            for _, channel, message in make_reader(f).iter_messages(log_time_order=False)
+        ]
+
+
+def test_a_compressed_bag_has_larger_chunks_at_a_higher_level(tmp_path: Path) -> None:
+    appender = write(tmp_path / "bag", 3000, fast=True, compression=CompressionMode.STORAGE)
+    assert appender._chunk_limit == mcap_append.COMPRESSED_CHUNK_BYTES
+    from mcap.reader import make_reader
+
+    with next((tmp_path / "bag").glob("*.mcap")).open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    chunks = summary.chunk_indexes
+    assert chunks and all(c.compression == "zstd" for c in chunks)
+    assert max(c.uncompressed_size for c in chunks) > 2**20  # more than rosbags' 1 MB would hold
 
 
 def test_a_bag_it_cannot_append_to_goes_through_writer_write(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ Appender falls back to Writer.write.
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import Any
 
@@ -19,12 +20,23 @@ from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.storage_mcap import McapWriter
 
+try:  # what rosbags compresses with: the standard library's zstd from Python 3.14, its backport before
+    from compression import zstd
+except ImportError:
+    from backports import zstd
+
 # MCAP Message record: opcode 0x05, record length, channel id, sequence, log time, publish time.
 _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS = 22  # bytes of the record after its length, before the data
 _OPCODE_MESSAGE = 0x05
 # rosbags closes a chunk once it holds more than this (McapWriter.write).
 _CHUNK_LIMIT = 2**20
+# A compressed bag's chunks: 8 MB at zstd level 9, where rosbags writes 1 MB at level 3. Measured on
+# the camera test's bag (17.9 MB of 320x240 colour and 32FC1 depth): 2.74x at 1 MB and level 3,
+# 3.35x at 8 MB and level 9 (0.33 s for it all, against 0.07 s); consecutive frames fall into one
+# chunk and one zstd window then, and that is what repeats in them.
+COMPRESSED_CHUNK_BYTES = 8 * 2**20
+COMPRESSED_LEVEL = 9
 
 
 class Appender:
@@ -38,6 +50,7 @@ class Appender:
     def __init__(self, writer: Writer) -> None:
         self._writer = writer
         storage = writer.storage
+        self._chunk_limit = _CHUNK_LIMIT
         self.fast = (
             isinstance(storage, McapWriter)
             and writer.compression_mode in (CompressionMode.NONE, CompressionMode.STORAGE)
@@ -45,6 +58,10 @@ class Appender:
             and all(hasattr(storage, a) for a in ("chunk", "channel_stats", "message_start_time", "message_end_time"))
         )
         self._storage: Any = storage
+        mcap: Any = storage
+        if self.fast and writer.compression_mode == CompressionMode.STORAGE and hasattr(mcap, "compressor"):
+            mcap.compressor = functools.partial(zstd.compress, level=COMPRESSED_LEVEL)
+            self._chunk_limit = COMPRESSED_CHUNK_BYTES
 
     def append(self, connection: Any, timestamp: int, data: bytes) -> None:
         if not self.fast:
@@ -72,5 +89,5 @@ class Appender:
         chunk.msgs[cid].append((timestamp, bio.tell()))
         bio.write(_MESSAGE.pack(_OPCODE_MESSAGE, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
         bio.write(data)
-        if bio.tell() > _CHUNK_LIMIT:
+        if bio.tell() > self._chunk_limit:
             storage.close_chunk()

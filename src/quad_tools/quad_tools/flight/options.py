@@ -181,7 +181,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-record", action="store_true", help="do not record the run into DIR/bag/")
     parser.add_argument(
-        "--compress", action="store_true", help="zstd-compress the bag's MCAP chunks (a camera bag: 2.7x smaller)"
+        "--compress", action="store_true", help="zstd-compress the bag's MCAP chunks (a camera bag: 3.3x smaller)"
     )
     parser.add_argument("--no-plot", action="store_true", help="do not write the paper's figures into DIR/")
     layout = parser.add_mutually_exclusive_group()
