@@ -13,15 +13,20 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, MutableMapping
+from collections.abc import Callable, Iterator, MutableMapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import rclpy
+import rclpy.logging
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from . import readers
 from .errors import BridgeError, ConfigError
 from .paths import config_dir
 
@@ -128,6 +133,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     watch_parent()
     node: Node | None = None
+    executor: rclpy.executors.Executor | None = None
     code = EXIT_OK
     try:
         node = factory()
@@ -149,15 +155,41 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         _report(node, str(exc))
         code = EXIT_CONFIG
     finally:
-        try:
-            if node is not None:
-                flush_publishers(node)
-                node.destroy_node()
-        except KeyboardInterrupt:
-            pass  # a second Ctrl-C: leave without waiting
-        if rclpy.ok():
-            rclpy.shutdown()
+        shut_down(node, executor)
     return code
+
+
+def shut_down(node: Node | None, executor: rclpy.executors.Executor | None) -> ShutdownLog:
+    """A node's way out, each step timed and logged in one line (``shutdown: flush 0.02 s, ...``).
+
+    Flush (bounded, and not waiting for readers whose process is gone: flush_publishers), take
+    the node off its executor and stop the executor's threads, destroy the node, shut rclpy
+    down. A second Ctrl-C leaves at once: rclpy is still shut down, and the line says so.
+    """
+    steps = ShutdownLog()
+    name = node.get_name() if node is not None else "node"
+    try:
+        if node is not None:
+            with steps.step("flush"):
+                steps.notes += flush_publishers(node).notes
+        if executor is not None:
+            with steps.step("executor"):
+                if node is not None and node in executor.get_nodes():
+                    executor.remove_node(node)
+                executor.shutdown(timeout_sec=SHUTDOWN_WAIT)
+        if node is not None:
+            with steps.step("destroy"):
+                node.destroy_node()
+    except KeyboardInterrupt:
+        during = steps.steps[-1][0] if steps.steps else "the shutdown"
+        steps.notes.append(f"a second Ctrl-C during {during}: left without the rest")
+    finally:
+        with steps.step("rclpy.shutdown"):
+            if rclpy.ok():
+                rclpy.shutdown()
+    # rclpy's logging outlives its context: the line goes where the node's log went.
+    rclpy.logging.get_logger(name).info(steps.line())
+    return steps
 
 
 def watch_parent(env: MutableMapping[str, str] = os.environ, *, period: float = 0.5) -> threading.Thread | None:
@@ -187,22 +219,132 @@ def watch_parent(env: MutableMapping[str, str] = os.environ, *, period: float = 
     return thread
 
 
-def flush_publishers(node: Node, budget: float = 2.0) -> None:
+# A node's way out waits at most this long, wall s in all, for its readers to acknowledge.
+FLUSH_BUDGET = 2.0
+# A publisher that has a reader whose process is gone is waited for this much longer, then
+# given up: that reader stays matched, acknowledging nothing, until its DDS lease runs out
+# (5 s, config/dds/fastdds.xml), and it held a node's shutdown that long (issue 21 item 3).
+# The live readers' acknowledgements of the last step take milliseconds.
+GONE_GRACE = 0.2
+FLUSH_SLICE = 0.02  # one wait_for_all_acked call, s: each publisher is asked in turn
+SHUTDOWN_WAIT = 1.0  # executor.shutdown's wait for callbacks still running, s
+_FASTDDS_VENDOR = b"\x01\x0f"  # eProsima's vendor id, the first two bytes of a Fast DDS GUID
+
+
+@dataclass
+class Flush:
+    """What flush_publishers waited for, and what it gave up on."""
+
+    waited: float = 0.0  # wall s
+    gone: dict[str, list[int]] = field(default_factory=dict)  # topic -> pids of its readers that are gone
+    unacknowledged: list[str] = field(default_factory=list)  # topics still unacknowledged at the budget's end
+    budget: float = FLUSH_BUDGET
+
+    @property
+    def notes(self) -> list[str]:
+        notes = []
+        if self.gone:
+            pids = sorted({pid for found in self.gone.values() for pid in found})
+            notes.append(
+                f"flush: stopped waiting for {', '.join(sorted(self.gone))}: a reader's process is gone "
+                f"(pid {', '.join(map(str, pids))}), matched until its DDS lease runs out"
+            )
+        if self.unacknowledged:
+            notes.append(f"flush: not acknowledged within {self.budget:g} s: {', '.join(self.unacknowledged)}")
+        return notes
+
+
+def flush_publishers(
+    node: Node,
+    budget: float = FLUSH_BUDGET,
+    *,
+    grace: float = GONE_GRACE,
+    skip: Callable[[str], bool] | None = None,
+    clock: Callable[[], float] = time.monotonic,
+) -> Flush:
     """Let readers acknowledge what this node published last, before its writers go away.
 
-    Bounded in total: a reader that is itself shutting down may never answer.
+    Bounded in total (a reader that is itself shutting down may never answer), and a publisher
+    one of whose readers' processes is gone (killed: it left no goodbye in discovery) is given up
+    after ``grace``: DDS would wait for that reader until its lease ran out (measured: a node
+    whose reader was SIGKILLed 0.3 s before its shutdown flushed for 4.7 s). ``skip(topic)``:
+    topics not to wait for at all (the simulator's, whose reader outside stalled already).
     """
+    result = Flush(budget=budget)
     if not node.context.ok():
-        return
-    deadline = time.monotonic() + budget
-    for pub in node.publishers:
-        remaining = deadline - time.monotonic()
-        if remaining <= 0.0:
-            return
+        return result
+    start = clock()
+    deadline = start + budget
+    pending = [pub for pub in node.publishers if skip is None or not skip(pub.topic_name)]
+    gone_since: dict[str, float] = {}
+    while pending:
+        still = []
+        for pub in pending:
+            wait_ns = int(min(FLUSH_SLICE, deadline - clock()) * 1e9)
+            if wait_ns <= 0:
+                still.append(pub)
+                continue
+            try:
+                if pub.wait_for_all_acked(Duration(nanoseconds=wait_ns)):
+                    continue
+                gone = gone_readers(node, pub.topic_name)
+            except Exception:  # noqa: BLE001 - best effort on the way out; never mask the real exit
+                continue
+            if gone:
+                since = gone_since.setdefault(pub.topic_name, clock())
+                if clock() - since >= grace:
+                    result.gone[pub.topic_name] = gone
+                    continue
+            still.append(pub)
+        pending = still
+        if pending and int((deadline - clock()) * 1e9) <= 0:
+            result.unacknowledged = [pub.topic_name for pub in pending]
+            break
+    result.waited = clock() - start
+    return result
+
+
+def gone_readers(node: Node, topic: str) -> list[int]:
+    """The process ids (low 16 bits) of ``topic``'s readers on this machine whose process is gone.
+
+    A Fast DDS GUID carries its host's id (bytes 2-3) and the low 16 bits of its process id
+    (bytes 4-5, readers.guid_pid16); a reader of another host or vendor, or whose pid bits
+    some live process holds, counts as alive: the flush then waits for it as before.
+    """
+    if not Path("/proc/self/stat").exists():
+        return []  # not Linux: nothing to tell a gone process by
+    own = [bytes(i.endpoint_gid) for i in node.get_publishers_info_by_topic(topic) if i.node_name == node.get_name()]
+    if not own or own[0][:2] != _FASTDDS_VENDOR or readers.guid_pid16(own[0]) != os.getpid() & 0xFFFF:
+        return []  # not the GUID layout this reads
+    host = own[0][2:4]
+    gone = set()
+    for info in node.get_subscriptions_info_by_topic(topic):
+        gid = bytes(info.endpoint_gid)
+        if gid[:2] == _FASTDDS_VENDOR and gid[2:4] == host:
+            pid = readers.guid_pid16(gid)
+            if readers.process_state(pid) == "gone":
+                gone.add(pid)
+    return sorted(gone)
+
+
+@dataclass
+class ShutdownLog:
+    """The steps of a node's shutdown, each with its wall duration, said in one line."""
+
+    steps: list[tuple[str, float]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @contextmanager
+    def step(self, name: str) -> Iterator[None]:
+        t0 = time.monotonic()
         try:
-            pub.wait_for_all_acked(Duration(seconds=remaining))
-        except Exception:  # noqa: BLE001 - best effort on the way out; never mask the real exit
-            return
+            yield
+        finally:
+            self.steps.append((name, time.monotonic() - t0))
+
+    def line(self) -> str:
+        text = "shutdown: " + ", ".join(f"{name} {seconds:.2f} s" for name, seconds in self.steps)
+        return "; ".join([text, *self.notes])
 
 
 def _report(node: Node | None, message: str) -> None:
