@@ -198,6 +198,9 @@ def test_a_node_ignoring_sigint_gets_sigterm_after_the_grace(tmp_path: Path, env
     stubborn, polite = graph.get("stubborn").process, graph.get("polite").process
     assert gone(stubborn) and stubborn.returncode == -15  # SIGTERM
     assert gone(polite) and polite.returncode == 0
+    # Each node's own time to exit from the first signal (fly's summary.json: node_stop_s).
+    assert set(graph.stop_seconds) == {"stubborn", "polite"}
+    assert graph.stop_seconds["stubborn"] >= 0.3  # it left at the SIGTERM, after the grace
 
 
 def test_a_node_ignoring_sigint_and_sigterm_gets_sigkill(tmp_path: Path, env: dict[str, str]) -> None:

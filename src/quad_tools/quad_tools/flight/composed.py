@@ -20,7 +20,7 @@ from rclpy.executors import Executor
 from rclpy.node import Node
 
 from quad_msgs_bridge.errors import BridgeError
-from quad_msgs_bridge.runtime import EXIT_OK, RunFailed, flush_publishers
+from quad_msgs_bridge.runtime import EXIT_OK, RunFailed, ShutdownLog, flush_publishers
 from quad_tools.errors import CliError
 
 from .graph import NodeSpec
@@ -55,10 +55,11 @@ class ComposedGraph:
     may still hold events of a node it no longer has.
     """
 
-    def __init__(self, specs: Sequence[NodeSpec], executor: Executor) -> None:
+    def __init__(self, specs: Sequence[NodeSpec], executor: Executor, shutdown: ShutdownLog | None = None) -> None:
         self.specs = list(specs)
         self.executor = executor
         self.nodes: list[Node] = []
+        self.shutdown = shutdown if shutdown is not None else ShutdownLog()  # each step of __exit__, timed
 
     def __enter__(self) -> ComposedGraph:
         try:
@@ -76,12 +77,15 @@ class ComposedGraph:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        for node in self.nodes:
-            flush_publishers(node)  # as each node's process would on its way out
-        for node in self.nodes:
-            if node in self.executor.get_nodes():
-                self.executor.remove_node(node)
-            node.destroy_node()
+        steps = self.shutdown
+        with steps.step("flush"):
+            for node in self.nodes:
+                steps.notes += flush_publishers(node).notes  # as each node's process would on its way out
+        with steps.step("destroy"):
+            for node in self.nodes:
+                if node in self.executor.get_nodes():
+                    self.executor.remove_node(node)
+                node.destroy_node()
         self.nodes.clear()
 
     def run(self, stop: threading.Event) -> ComposedResult:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import rclpy
+import rclpy.logging
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.executors import Executor
@@ -34,6 +35,7 @@ from quad_msgs_bridge.runtime import (
     EXIT_STARTUP,
     EXIT_VEHICLE_EVENT,
     ExecutorKind,
+    ShutdownLog,
     make_executor,
 )
 from quad_sim.node.sim_vehicle import vehicle_namespaces
@@ -169,12 +171,13 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         return monitor.received + (recorder.message_count if recorder is not None else 0)
 
     outcome = Outcome()
+    steps = ShutdownLog()  # the way out, timed: composed, the graph's flush and destroy come first
     graph = None if composed else Graph(specs, log_dir=out / "logs")
     started = time.monotonic()
     try:
         if graph is None:
             _say(f"flying {plan.scenario!r} for {duration:g} s of sim time, every node in this process", plan)
-            _fly_composed(specs, monitor, executor, duration, plan, received, outcome, ctrl_c)
+            _fly_composed(specs, monitor, executor, duration, plan, received, outcome, ctrl_c, steps)
         else:
             with graph:
                 _say(f"flying {plan.scenario!r} for {duration:g} s of sim time; logs in {out / 'logs'}", plan)
@@ -192,19 +195,24 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
                 _drain(executor, received, quiet_for=0.3)
         except KeyboardInterrupt:
             outcome.interrupted = True
-        if recorder is not None:
-            recorder.close()
-        if view is not None:
-            view.close()
-        if bridge is not None:
-            bridge.close()
-        executor.remove_node(monitor)
-        monitor.destroy_node()
-        # Without it an EventsExecutor's native threads outlive the run: in a process that flies
-        # many (a campaign worker) each later flight ran slower (measured: 4.0x real time, then
-        # 3.5x, 2.9x, 1.6x over four 2 s flights; with it 3.8x each time).
-        executor.shutdown()
-        rclpy.shutdown()
+        with steps.step("observers"):
+            if recorder is not None:
+                recorder.close()
+            if view is not None:
+                view.close()
+            if bridge is not None:
+                bridge.close()
+            executor.remove_node(monitor)
+            monitor.destroy_node()
+        with steps.step("executor"):
+            # Without it an EventsExecutor's native threads outlive the run: in a process that flies
+            # many (a campaign worker) each later flight ran slower (measured: 4.0x real time, then
+            # 3.5x, 2.9x, 1.6x over four 2 s flights; with it 3.8x each time).
+            executor.shutdown()
+        with steps.step("rclpy.shutdown"):
+            rclpy.shutdown()
+        # One line, each step with its wall time (composed, the nodes' flush and destroy first).
+        rclpy.logging.get_logger("quadsim").info(steps.line())
     outcome.interrupted |= ctrl_c.requested
     _report_events(monitor, plan, outcome)
     if graph is not None:
@@ -231,6 +239,8 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         "intra_process": intra,
         "peak_memory_mb": _peak_memory(graph),
         "node_exit_codes": outcome.node_codes if graph is None else graph.exit_codes(),
+        # --isolated: wall s each node took to exit once told to (a clean stop is well under the 5 s grace).
+        "node_stop_s": None if graph is None else {k: round(v, 3) for k, v in graph.stop_seconds.items()},
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
         "published": outcome.published,  # the simulator's own count per topic, re-sends included
         "missing": outcome.missing,  # per topic, when the bag holds fewer: status incomplete
@@ -434,8 +444,11 @@ def _fly_composed(
     received: Callable[[], int],
     outcome: Outcome,
     ctrl_c: CtrlC,
+    steps: ShutdownLog,
 ) -> None:
-    """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it."""
+    """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it.
+
+    ``steps`` gets the graph's way out (flush, destroy), each step timed."""
 
     flying = [True]  # the timer may fire while the last messages drain: the progress line ends once
 
@@ -448,7 +461,7 @@ def _fly_composed(
 
     timer = monitor.create_timer(0.5, report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
     try:
-        with ComposedGraph(specs, executor) as graph, collections_deferred():
+        with ComposedGraph(specs, executor, steps) as graph, collections_deferred():
             result = graph.run(ctrl_c.event)
             flying[0] = False
             outcome.node_codes = {spec.key: 0 for spec in specs}

@@ -104,6 +104,7 @@ class Graph:
         self.env = graph_env(env)
         self.running: list[Running] = []
         self.peak_kb: dict[str, int] = {}  # see sample_memory
+        self.stop_seconds: dict[str, float] = {}  # each node stop() ended: wall s from its first signal to its exit
 
     def __enter__(self) -> Graph:
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -153,6 +154,7 @@ class Graph:
         processes behind; it is raised again once every process has ended.
         """
         interrupted = False
+        first = time.monotonic()
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             alive = [r for r in self.running if r.process.poll() is None]
             if not alive:
@@ -166,11 +168,15 @@ class Graph:
                     pass
             deadline = time.monotonic() + wait
             try:
-                for r in alive:
-                    try:
-                        r.process.wait(timeout=max(0.0, deadline - time.monotonic()))
-                    except subprocess.TimeoutExpired:
-                        pass
+                # Polled, not waited for one by one: each node's own time to exit is noted.
+                while alive:
+                    now = time.monotonic()
+                    for r in [r for r in alive if r.process.poll() is not None]:
+                        self.stop_seconds[r.spec.key] = now - first
+                        alive.remove(r)
+                    if not alive or now >= deadline:
+                        break
+                    time.sleep(0.01)
             except KeyboardInterrupt:
                 interrupted = True
         for r in self.running:
