@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -79,3 +80,11 @@ def test_a_flight_without_waypoints_has_no_waypoint_columns(tmp_path: Path, wayp
 
 def test_a_missing_summary_is_a_status(tmp_path: Path) -> None:
     assert summary_figures(tmp_path / "summary.json") == {"status": "no_summary"}
+
+
+def test_outside_ray_a_flight_has_no_node_and_starts_no_cluster() -> None:
+    from quad_tools.campaign import flights
+
+    assert flights._node_id() == ""
+    ray = sys.modules.get("ray")
+    assert ray is None or not ray.is_initialized()  # asking used to start a local Ray (4.5 s, a dozen processes)

@@ -135,7 +135,15 @@ class IntraProcess:
         manager = cls._by_context.get(context)
         if manager is None:
             manager = cls(context)
-            cls._by_context[context] = manager
+            registry = cls._by_context
+            registry[context] = manager
+
+            def forget() -> None:
+                # The manager holds its context, so the weak key alone never lets either go:
+                # a process that flies many flights (each a new default context) kept them all.
+                registry.pop(context, None)
+
+            context.on_shutdown(forget)
         return manager
 
     @classmethod

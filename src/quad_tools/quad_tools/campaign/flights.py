@@ -8,9 +8,11 @@ status, never an exception: only a worker that dies loses the flight (and Ray re
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,11 @@ ATTEMPTS = "attempts"  # a file in the flight's directory: one line per start, s
 GAINS = "gains.yaml"  # the pid_node's gains of the flight (pid.yaml's form)
 POSITION_GAINS = "position_gains.yaml"  # the position_node's, when the point sets any (position.yaml's form)
 FLATTENED = ("roll_segments", "waypoint_settling_s", "waypoint_final_error_m")  # lists in summary.json, a column each
+# A Ray worker process flies at most this many flights, then Ray starts a fresh one (max_calls):
+# what a flight leaves behind is bounded whatever it is. Measured (quad_tools.bench.soak): what
+# is left is about 0.04 MB a flight, in rclpy and Fast DDS (about 7 kB per node a context makes);
+# a new worker costs its imports, about 2 s, once per this many flights of 2 s or more each.
+FLIGHTS_PER_WORKER = 200
 
 
 def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
@@ -53,6 +60,7 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
             code = run_plan(plan_from_args(args))
         except CliError as exc:
             code = exc.code
+    give_back_memory()
     row: dict[str, Any] = {"flight": point.name, "index": point.index, **point.gains, "seed": point.seed}
     row |= {"exit_code": code, "attempts": attempts, "wall_time_s": round(time.monotonic() - start, 3)}
     row |= {"worker_pid": os.getpid(), "node": _node_id()}
@@ -98,10 +106,30 @@ def summary_figures(path: Path) -> dict[str, Any]:
     return row
 
 
-def _node_id() -> str:
-    try:
-        import ray
+def give_back_memory() -> None:
+    """Hand what the flight freed back to the system (glibc's malloc_trim), so a worker's size is its use.
 
+    Without it the heap kept a flight's freed memory at times: in one of 100 flights the resident
+    size rose 22 MB and stayed, all of it free (malloc_trim gave it back). Nothing where the C
+    library has no malloc_trim.
+    """
+    try:
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return
+    trim(0)
+
+
+def _node_id() -> str:
+    """The Ray node this worker runs on; '' outside Ray (a test, a plain loop of flights).
+
+    Asked only of a Ray that is up: ray.get_runtime_context() starts a local cluster when there
+    is none (measured: 4.5 s and a dozen processes, from a soak of flights in one process).
+    """
+    ray = sys.modules.get("ray")
+    if ray is None or not ray.is_initialized():
+        return ""
+    try:
         return str(ray.get_runtime_context().get_node_id())
-    except Exception:  # noqa: BLE001 - outside Ray (a test, a plain call) there is no node
+    except Exception:  # noqa: BLE001 - a worker without a node id still has its row
         return ""

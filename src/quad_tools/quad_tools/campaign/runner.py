@@ -18,7 +18,7 @@ from typing import Any
 
 from quad_tools.errors import CliError
 
-from .flights import fly_point
+from .flights import FLIGHTS_PER_WORKER, fly_point
 from .progress import Progress, end_line, terminal_say
 from .spec import Point, Sweep
 
@@ -92,7 +92,7 @@ def run_sweep(
     ray = start_ray(workers, address)
     pending: dict[Any, Point] = {}
     try:
-        task = ray.remote(num_cpus=1, max_retries=RETRIES)(fly_point)
+        task = ray.remote(num_cpus=1, max_retries=RETRIES, max_calls=FLIGHTS_PER_WORKER)(fly_point)
         pending = {task.remote(sweep, p, out): p for p in todo}
         say(f"sweep: {len(todo)} flights on {workers if address is None else 'the cluster at ' + address}")
         bar = Progress(len(todo))

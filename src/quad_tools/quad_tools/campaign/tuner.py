@@ -22,7 +22,7 @@ from quad_controller.gains import default_gains_path
 from quad_controller.position_gains import default_position_gains_path
 from quad_tools.errors import CliError
 
-from .flights import fly_point
+from .flights import FLIGHTS_PER_WORKER, fly_point
 from .gains import file_values, write_gains, write_position_gains
 from .progress import Progress, end_line, terminal_say
 from .runner import RESULTS, RETRIES, read_results, start_ray, write_results
@@ -90,7 +90,7 @@ def run_tune(
         return _best(tune, rows, out)
     ray = start_ray(workers, address)
     try:
-        task = ray.remote(num_cpus=1, max_retries=RETRIES)(fly_point)
+        task = ray.remote(num_cpus=1, max_retries=RETRIES, max_calls=FLIGHTS_PER_WORKER)(fly_point)
         say(f"tune: {trials - len(rows)} trials of {len(seeds)} flight(s) on {workers if address is None else address}")
         bar = Progress(trials - len(rows))
         while len(rows) < trials:
