@@ -187,10 +187,12 @@ def test_physics_only_run_writes_both_files(tmp_path: Path) -> None:
     args = argparse.Namespace(
         repeats=1, duration=1.0, physics_seconds=0.05, swarm_duration=1.0, out=tmp_path, skip_graph=True,
         skip_campaign=False, campaign_workers=2, skip_camera=True, camera_only=False, camera_frames=1,
+        soak_flights=1,
     )  # fmt: skip
     assert bench.main(args) == 0
     text = (tmp_path / "benchmarks.md").read_text()
     assert "| bare PyBullet stepSimulation |" in text and "(not run: --skip-graph)" in text
+    assert "## A long campaign in one process (`quad_tools.bench.soak`)\n\nNot run (--skip-graph)." in text
     assert "(not run: --skip-campaign or --skip-graph)" in text
     assert "## Camera\n\n(not run: --skip-camera)" in text
     assert "| default layout, recorder on | not measured |" in text

@@ -102,6 +102,7 @@ def render_markdown(report: dict[str, Any], peers: Sequence[str] = ()) -> str:
     lines += readers_section(report.get("readers"))
     lines += camera_section(report.get("camera"), skipped="--skip-camera")
     lines += _campaign_table(report.get("campaign"))
+    lines += soak_section(report.get("soak"))
     lines += ["", "## Physics alone (no ROS), 1 kHz physics, 500 Hz IMU", "", "| world | physics steps per second |"]
     lines.append("|---|---|")
     for name, value in report["physics_steps_per_second"].items():
@@ -178,6 +179,40 @@ def readers_section(readers: dict[str, Any] | None) -> list[str]:
             f"| {_fmt(e.get('gate_us_per_step'), 2)} | {_fmt(e['startup_time'], 2)} "
             f"| {_fmt(e['settle_s'], 2)} | {_fmt(e['windows'], 0)} | {_fmt(e['waited_s'], 3)} |"
         )
+    return lines
+
+
+def soak_section(soak: dict[str, Any] | None) -> list[str]:
+    """Threads, descriptors and memory of one process over many flights (quad_tools.bench.soak)."""
+    lines = ["", "## A long campaign in one process (`quad_tools.bench.soak`)", ""]
+    if not soak:
+        return [*lines, "Not run (--skip-graph)."]
+    n, since = soak["flights"], soak["since"]
+    rows = [
+        ("after flight 1", soak["first"]),
+        (f"after flight {since}", soak["at_since"]),
+        (f"after flight {n}", soak["last"]),
+    ]
+    growth, worst = soak["growth_per_flight"], soak["worst_above_since"]
+    lines += [
+        f"Measured {soak['date']}: {n} flights of {soak['flight_s']:g} s of the paper's test, one after the other "
+        "in one process as a campaign worker flies them (`campaign.flights.fly_point`: a domain of its own, "
+        f"composed, lockstep, a bag each, its freed memory handed back after it; {soak['ok']} ok), "
+        f"{soak['wall_s']:.0f} s in all, the process sampled after each flight. The first flights load "
+        f"libraries and fill caches once; the growth is taken from flight {since} on.",
+        "",
+        "| | threads | file descriptors | resident memory, MB |",
+        "|---|---|---|---|",
+        *(f"| {label} | {s['threads']} | {s['fds']} | {s['rss_mb']:.1f} |" for label, s in rows),
+        f"| growth per flight, flights {since} to {n} | {growth['threads']:+.2f} | {growth['fds']:+.2f} | "
+        f"{growth['rss_mb']:+.3f} |",
+        f"| most above flight {since} | {worst['threads']:+d} | {worst['fds']:+d} | {worst['rss_mb']:+.1f} |",
+        "",
+        "Before the fix (issue 21 item 4) every flight left its PyBullet world open, 35 MB of native memory a "
+        "flight. What is left is in rclpy and Fast DDS (about 7 kB per node a context makes), and Ray replaces "
+        "a campaign's worker after 200 flights. `test/integration/test_soak.py` flies 100 such flights and "
+        "fails on a thread or descriptor more than at flight 10, or on 16 MB more memory.",
+    ]
     return lines
 
 

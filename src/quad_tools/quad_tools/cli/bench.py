@@ -90,6 +90,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--camera-frames", type=int, default=20, metavar="N", help="frames timed per renderer and resolution (20)"
     )
+    parser.add_argument(
+        "--soak-flights",
+        type=int,
+        default=25,
+        metavar="N",
+        help="in-process flights of the soak: threads, fds and memory per flight (25, about a minute)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -99,6 +106,8 @@ def main(args: argparse.Namespace) -> int:
         raise CliError("--duration, --swarm-duration and --physics-seconds must be > 0")
     if args.camera_frames < 1:
         raise CliError(f"--camera-frames must be >= 1, got {args.camera_frames}")
+    if args.soak_flights < 1:
+        raise CliError(f"--soak-flights must be >= 1, got {args.soak_flights}")
     if args.camera_only and args.skip_camera:
         raise CliError("--camera-only and --skip-camera exclude each other")
     from quad_tools.bench import measure as core
@@ -129,6 +138,7 @@ def main(args: argparse.Namespace) -> int:
     report["readers"] = None if args.skip_graph else _readers(args)
     if not (args.skip_graph or args.skip_campaign):
         report["campaign"] = _campaign(args)
+    report["soak"] = None if args.skip_graph else _soak(args)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "benchmarks.json").write_text(core.to_json(report) + "\n")
     (args.out / "benchmarks.md").write_text(render_markdown(report, PEERS))
@@ -282,6 +292,13 @@ def _readers(args: argparse.Namespace) -> dict[str, Any]:
             f"({out[case]['vs_gate_off']['median']:.2f}x gate off), waited {out[case]['waited_s']['median']:.3f} s"
         )
     return out
+
+
+def _soak(args: argparse.Namespace) -> dict[str, Any]:
+    """Threads, descriptors and memory of this process over --soak-flights in-process flights."""
+    from quad_tools.bench.soak import measure
+
+    return measure(args.soak_flights, say=_say)
 
 
 def _campaign(args: argparse.Namespace) -> dict[str, Any]:
