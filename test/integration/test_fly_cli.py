@@ -141,6 +141,11 @@ def test_fly_records_every_message_published(tmp_path: Path, layout: str) -> Non
     summary = json.loads((tmp_path / "summary.json").read_text())
     # The recorder also lists sim/events, subscribed with nothing on it in a run without faults.
     assert {t: n for t, n in summary["bag"]["counts"].items() if n} == counts
+    # fly's own listener too, on each of the simulator's topics it subscribes (issue 21 item 2).
+    listener = summary["listener"]
+    assert set(listener) == {"/clock", "/odom", "/motor_speeds", "/sim/events"}
+    assert listener == {t: {"published": published[t], "received": published[t]} for t in listener}
+    assert summary["listener_missing"] == {} and summary["status"] == "ok"
     assert not list(tmp_path.glob("*.png"))  # --no-plot
 
 

@@ -82,6 +82,21 @@ def test_a_missing_summary_is_a_status(tmp_path: Path) -> None:
     assert summary_figures(tmp_path / "summary.json") == {"status": "no_summary"}
 
 
+def test_an_incomplete_flights_row_says_so_and_where(tmp_path: Path) -> None:
+    summary = {
+        "status": "incomplete",
+        "steps": 3001,
+        "missing": {"/odom": {"published": 3002, "recorded": 173}},
+        "listener_missing": {"/clock": {"published": 3002, "received": 3001}},
+    }
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    row = summary_figures(tmp_path / "summary.json")
+    assert row["status"] == "incomplete"
+    assert row["missing"] == "bag /odom 173 of 3002; listener /clock 3001 of 3002"
+    (tmp_path / "summary.json").write_text(json.dumps({"status": "ok", "missing": {}, "listener_missing": {}}))
+    assert "missing" not in summary_figures(tmp_path / "summary.json")
+
+
 def test_outside_ray_a_flight_has_no_node_and_starts_no_cluster() -> None:
     from quad_tools.campaign import flights
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from quad_tools.errors import CliError
+from quad_tools.flight import ledger
 
 from .domains import held_domain
 from .gains import write_gains, write_position_gains
@@ -103,6 +104,14 @@ def summary_figures(path: Path) -> dict[str, Any]:
         row[f"waypoint_{i}_settling_s"] = settling
     for i, error in enumerate(summary.get("waypoint_final_error_m") or []):
         row[f"waypoint_{i}_final_error_m"] = error
+    # Status incomplete says that a message was lost; this column says where (only when one was).
+    lost = [
+        f"{who} {ledger.describe(summary[key], have)}"
+        for key, who, have in (("missing", "bag", "recorded"), ("listener_missing", "listener", "received"))
+        if isinstance(summary.get(key), dict) and summary[key]
+    ]
+    if lost:
+        row["missing"] = "; ".join(lost)
     return row
 
 

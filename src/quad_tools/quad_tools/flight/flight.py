@@ -121,6 +121,7 @@ class Outcome:
     step_split: dict[str, object] | None = None  # where a step's wall time went (step_split)
     published: dict[str, int] | None = None  # the simulator's ledger, /-names (ledger.py)
     missing: dict[str, dict[str, int]] = field(default_factory=dict)  # topics the bag lacks messages of
+    unseen: dict[str, dict[str, int]] = field(default_factory=dict)  # topics fly's listener lacks messages of
 
     @property
     def status(self) -> str:
@@ -130,7 +131,7 @@ class Outcome:
             return self.failure.status
         if self.stall is not None:
             return "controller_timeout"
-        return ledger.INCOMPLETE if self.missing else "ok"
+        return ledger.INCOMPLETE if self.missing or self.unseen else "ok"
 
 
 def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
@@ -217,12 +218,20 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
     _report_events(monitor, plan, outcome)
     if graph is not None:
         outcome.published = ledger.from_log(graph.get("sim_node").log_path)
-    if recorder is not None and outcome.published is not None and plan.realtime is None:
-        # Lockstep promises the recorder every message; free-running makes no such promise.
-        outcome.missing = ledger.missing(outcome.published, recorder.counts)
-        if outcome.missing and not outcome.interrupted:
-            lost = ", ".join(f"{t} {m['recorded']} of {m['published']}" for t, m in outcome.missing.items())
-            _say(f"warning: the bag lacks messages the simulator published: {lost}", plan, force=True)
+    # What the listener received of each topic the simulator published, re-sends included.
+    listener = None if outcome.published is None else ledger.seen(outcome.published, monitor.topic_counts())
+    if outcome.published is not None and plan.realtime is None:
+        # Lockstep promises the recorder and the listener every message; free-running makes no such promise.
+        if recorder is not None:
+            outcome.missing = ledger.missing(outcome.published, recorder.counts)
+        outcome.unseen = ledger.unseen(outcome.published, monitor.topic_counts())
+        if not outcome.interrupted:
+            if outcome.missing:
+                lost = ledger.describe(outcome.missing, "recorded")
+                _say(f"warning: the bag lacks messages the simulator published: {lost}", plan, force=True)
+            if outcome.unseen:
+                lost = ledger.describe(outcome.unseen, "received")
+                _say(f"warning: fly's listener lacks messages the simulator published: {lost}", plan, force=True)
     data: dict[str, object] = {
         "scenario": plan.scenario,
         "duration": duration,
@@ -244,6 +253,8 @@ def fly(plan: FlightPlan, ctrl_c: CtrlC) -> int:
         "bag": None if recorder is None else {"path": str(out / "bag"), "counts": dict(recorder.counts)},
         "published": outcome.published,  # the simulator's own count per topic, re-sends included
         "missing": outcome.missing,  # per topic, when the bag holds fewer: status incomplete
+        "listener": listener,  # per topic fly's listener subscribes: published and received, re-sends included
+        "listener_missing": outcome.unseen,  # per topic, when the listener received fewer: status incomplete
         "step_split_us": outcome.step_split if graph is None else logged_split(graph.get("sim_node").log_path),
     }
     wall = (monitor.last_wall or 0.0) - (monitor.first_wall or 0.0)
@@ -448,7 +459,7 @@ def _fly_composed(
 ) -> None:
     """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it.
 
-    ``steps`` gets the graph's way out (flush, destroy), each step timed."""
+    ``steps`` gets the graph's way out (flush, destroy, world), each step timed."""
 
     flying = [True]  # the timer may fire while the last messages drain: the progress line ends once
 

@@ -118,6 +118,7 @@ class Monitor(ComposableNode):
         self.first_wall: float | None = None
         self.last_wall: float | None = None
         self._pending: list[tuple[Record, Callable[[Record, Any], None], Any, bytes]] = []
+        self.events_received = 0  # sim/events messages, a malformed one included
         self.create_subscription(contract.CLOCK.msg_type, contract.CLOCK.name, self._on_clock, contract.OBSERVER)
         # Few and wanted at once (fly reports them as they come): decoded on arrival.
         self.create_subscription(contract.EVENTS.msg_type, contract.EVENTS.name, self._on_event, contract.OBSERVER)
@@ -215,6 +216,24 @@ class Monitor(ComposableNode):
         )
         return len(self._pending) + self._record.clock.received + per_vehicle
 
+    def topic_counts(self) -> dict[str, int]:
+        """Every topic this listener subscribes, by its absolute name: the messages it received,
+        re-sends and repeated stamps included (what to compare with what the publisher sent)."""
+        self._decode()
+        counts = {"/" + contract.CLOCK.name.lstrip("/"): self._record.clock.received}
+        counts["/" + contract.EVENTS.name.lstrip("/")] = self.events_received
+        for ns, record in self._records.items():
+            for topic, series in (
+                (contract.ODOM, record.odom),
+                (contract.IMU, record.estimate),
+                (contract.MOTOR_SPEEDS, record.motor_speeds),
+                (contract.MOTOR_COMMAND, record.command),
+                (contract.SETPOINT, record.setpoint),
+                (contract.TRAJECTORY, record.reference),
+            ):
+                counts[f"/{ns}/{topic.name}" if ns else f"/{topic.name}"] = series.received
+        return counts
+
     @property
     def sim_time(self) -> float:
         stamps = self._record.clock.stamps
@@ -242,6 +261,7 @@ class Monitor(ComposableNode):
         return self._record.events
 
     def _on_event(self, msg: object) -> None:
+        self.events_received += 1
         try:
             self._record.events.append(read_event(msg))
         except MessageError as exc:
@@ -290,6 +310,7 @@ def _on_reference(record: Record, msg: Any) -> None:
     # The first point of the first joint, as position_node reads it; velocity and acceleration may be absent.
     points = msg._points
     if not points or not points[0]._transforms:
+        record.reference.received += 1  # no point to keep, but received all the same
         return
     point = points[0]
     tf = point._transforms[0]
