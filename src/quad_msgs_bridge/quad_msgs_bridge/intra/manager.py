@@ -67,6 +67,10 @@ def compatible(offered: QoSProfile, requested: QoSProfile) -> bool:
     )
 
 
+# How many of the latest messages written to DDS a topic remembers, to know their echoes.
+ECHO_WINDOW = 1000
+
+
 @dataclass
 class Topic:
     """One resolved topic name: its local endpoints and the bytes its publishers wrote to DDS."""
@@ -79,7 +83,7 @@ class Topic:
     # a DDS message with these exact bytes is that echo and is dropped.
     echoes: dict[bytes, int] = field(default_factory=dict)
     echo_order: deque[bytes] = field(default_factory=deque)
-    echo_window: int = 1000
+    echo_window: int = ECHO_WINDOW
     # Local DDS readers with no LocalSubscription of their own (the time sources' twins,
     # served by the ClockFanout): matched by every local publisher all the same.
     bare_twins: int = 0

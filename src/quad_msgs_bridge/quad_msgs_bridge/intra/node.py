@@ -10,19 +10,20 @@ through the node it is attached to).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from typing import Any
 
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.publisher import Publisher
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.subscription import Subscription
 from rclpy.utilities import get_default_context
 
 from ..readers import note_birth
 from .endpoints import ClockFanout, IntraPublisher, LocalSubscription, is_time_source_callback, takes_info
-from .manager import IntraProcess
+from .manager import ECHO_WINDOW, IntraProcess
 
 
 class ComposableNode(Node):
@@ -76,8 +77,25 @@ class ComposableNode(Node):
         )
         # The DDS twin hears publishers outside the process; it takes bytes, so an echo
         # of a local publisher is recognised before anything is deserialised.
-        sub = super().create_subscription(msg_type, topic, local.on_dds, qos_profile, raw=True, **kwargs)
-        local.configure(sub.qos_profile)
+        # A keep-all twin is kept to the echo window's depth: it also receives the echo of every
+        # message a local publisher writes to DDS (once a reader outside is matched), and an echo
+        # taken after the window has forgotten it would count as a message from outside (measured:
+        # ~2000 duplicates per topic in a bag when the twin held the run's 3001). The intra-process
+        # queue keeps all the same: it is the one that must not lose anything.
+        twin_qos: QoSProfile | int = qos_profile
+        keep_all = isinstance(qos_profile, QoSProfile) and qos_profile.history == HistoryPolicy.KEEP_ALL
+        if keep_all:
+            bounded = copy.copy(qos_profile)
+            assert isinstance(bounded, QoSProfile)
+            bounded.history, bounded.depth = HistoryPolicy.KEEP_LAST, ECHO_WINDOW
+            twin_qos = bounded
+        sub = super().create_subscription(msg_type, topic, local.on_dds, twin_qos, raw=True, **kwargs)
+        if keep_all:
+            wanted = copy.copy(sub.qos_profile)
+            wanted.history = HistoryPolicy.KEEP_ALL
+            local.configure(wanted)
+        else:
+            local.configure(sub.qos_profile)
         if not raw and is_time_source_callback(callback):
             # rclpy's TimeSource subscribing to /clock: inside the process it is served by the
             # context's one fan-out; its twin still hears a /clock from outside (bag play).
