@@ -222,3 +222,17 @@ def test_the_warning_names_the_reader_whose_process_has_gone() -> None:
     both = describe_readers([alive, Reader(node="/r2", pid16=7, state="running", whole_pid=False)])
     assert both == "outside readers /deep_reader (pid 100, running), /r2 (pid = 7 mod 65536, running)"
     assert describe_readers([]) == "a reader outside the process"
+
+
+def test_a_reader_whose_process_has_gone_is_given_up_at_once_not_after_the_timeout() -> None:
+    clock = Clock()
+    odom = FakePub("/odom", readers=1, acks_after=float("inf"), clock=clock)
+    warnings: list[str] = []
+    gate = AckGate(
+        lambda: [odom], window=10, timeout=2.0, warn=warnings.append, now=clock, gone=lambda topic: topic == "/odom"
+    )
+    gate.after_step(10)
+    assert gate.is_stalled("/odom")
+    assert clock.t < 0.2  # the first check, a tenth of a second in: not the 2 s timeout
+    assert len(warnings) == 1 and "its process has gone" in warnings[0]
+    assert warnings[0].endswith("no longer waited for on /odom")

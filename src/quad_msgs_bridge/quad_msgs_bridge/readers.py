@@ -65,6 +65,11 @@ class AckGate:
     timeout: float  # wall s a reader may take to acknowledge
     warn: Callable[[str], None]
     name_readers: Callable[[str], str] = lambda topic: "a reader"
+    # Whether a reader of the topic is in a process that has gone (killed: DDS keeps it matched
+    # until its lease runs out). Asked every ``gone_check`` s of a wait: such a topic is given
+    # up at once rather than after ``timeout``.
+    gone: Callable[[str], bool] = lambda topic: False
+    gone_check: float = 0.1
     now: Callable[[], float] = time.monotonic
     slice_s: float = 0.005  # one blocking wait; short, so that nothing else is held for long
     seconds: float = 0.0  # wall time spent waiting
@@ -100,18 +105,25 @@ class AckGate:
                 continue
             waited = True
             start = self.now()
+            check = start + self.gone_check
             while not pub.wait_acked(self.slice_s):
-                if self.now() - start > self.timeout:
-                    self.stalled[topic] = _Stalled(readers=n)
-                    self.warn(
-                        f"{topic}: {self.name_readers(topic)} did not acknowledge within {self.timeout:g} s "
-                        f"(reader_timeout); no longer waited for on {topic}"
-                    )
+                now = self.now()
+                if now - start > self.timeout:
+                    self._stall(topic, n, f"did not acknowledge within {self.timeout:g} s (reader_timeout)")
                     break
+                if now >= check:
+                    check = now + self.gone_check
+                    if self.gone(topic):
+                        self._stall(topic, n, f"did not acknowledge in {now - start:.2f} s: its process has gone")
+                        break
             self.seconds += self.now() - start
         self.waits += waited
         self.windows += 1
         self.checked += self.now() - entered
+
+    def _stall(self, topic: str, readers: int, why: str) -> None:
+        self.stalled[topic] = _Stalled(readers=readers)
+        self.warn(f"{topic}: {self.name_readers(topic)} {why}; no longer waited for on {topic}")
 
     def is_stalled(self, topic: str) -> bool:
         return topic in self.stalled

@@ -30,6 +30,7 @@ from quad_msgs_bridge.readers import (
     pid_is_16_bits,
     process_state,
 )
+from quad_msgs_bridge.runtime import gone_readers
 
 
 class PublisherAcks:
@@ -80,6 +81,7 @@ class OutsideReaders:
             timeout=timeout,
             warn=node.get_logger().warning,
             name_readers=self.name_readers,
+            gone=lambda topic: bool(gone_readers(node, topic)),
         )
 
     def publishers(self) -> list[PublisherAcks]:

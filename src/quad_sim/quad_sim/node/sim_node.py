@@ -16,7 +16,6 @@ from collections.abc import Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
-from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
@@ -33,6 +32,7 @@ from quad_msgs_bridge.runtime import (
     EXIT_VEHICLE_EVENT,
     RateLimitedLog,
     RunFailed,
+    flush_publishers,
     run_node,
 )
 from quad_msgs_bridge.vehicle import load_vehicle
@@ -339,16 +339,13 @@ class SimNode(ComposableNode):
     def _flush(self, timeout: float = 10.0) -> None:
         """Stay until every reader acknowledged the last step: a writer that goes away
         takes its unacknowledged messages with it (measured: under load a recorder lost
-        the final step of a run). One deadline for them all, and a topic whose reader
-        outside stopped acknowledging is not waited for again."""
-        deadline = time.monotonic() + timeout
+        the final step of a run). One budget for them all; a topic whose reader outside
+        stopped acknowledging, or whose reader's process has gone, is not waited for
+        (runtime.flush_publishers)."""
         gate = None if self.outside is None else self.outside.gate
-        for pub in self.publishers:
-            if gate is not None and gate.is_stalled(pub.topic_name):
-                continue
-            left = max(deadline - time.monotonic(), 0.0)
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.get_logger().warning(f"{pub.topic_name}: not every reader acknowledged within {timeout:g} s")
+        flushed = flush_publishers(self, timeout, skip=None if gate is None else gate.is_stalled)
+        for note in flushed.notes:
+            self.get_logger().warning(note)
 
     def _report_cost(self) -> None:
         """Where a step's wall time went: the next optimisation should be obvious from this line."""
