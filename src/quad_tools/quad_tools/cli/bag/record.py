@@ -66,6 +66,26 @@ def close_shielded(close: Callable[[], None]) -> None:
             signal.signal(sig, handler)
 
 
+DRAIN_QUIET = 0.3  # s without a new message: nothing more is waiting
+DRAIN_MAX = 5.0  # s at most, however much keeps coming
+
+
+def drain(
+    spin_once: Callable[[float], None],
+    count: Callable[[], int],
+    *,
+    ok: Callable[[], bool] = lambda: True,
+    clock: Callable[[], float] = time.monotonic,
+) -> None:
+    """Spin until no message has come for DRAIN_QUIET s (at most DRAIN_MAX s)."""
+    start = last = clock()
+    seen = count()
+    while ok() and clock() - last < DRAIN_QUIET and clock() - start < DRAIN_MAX:
+        spin_once(0.05)
+        if count() != seen:
+            seen, last = count(), clock()
+
+
 def main(args: argparse.Namespace) -> int:
     if args.all == bool(args.topics):
         raise CliError("give either -a/--all or at least one TOPIC")
@@ -93,7 +113,17 @@ def main(args: argparse.Namespace) -> int:
             while cli.context.ok():
                 cli.spin_once(0.1)
         except KeyboardInterrupt:
-            pass
+            # DDS acknowledges what reached this process's readers, not what the bag holds: take
+            # what is waiting before closing (measured: with a CPU-bound process beside, a Ctrl-C
+            # right after the writers' acknowledgements left 149 of 200 messages out). A second
+            # Ctrl-C leaves at once.
+            try:
+                # cli.spin_once would raise again for the Ctrl-C already taken: the executor's own.
+                drain(
+                    lambda t: cli.executor.spin_once(timeout_sec=t), lambda: recorder.message_count, ok=cli.context.ok
+                )
+            except KeyboardInterrupt:
+                pass
         finally:
             close_shielded(recorder.close)  # until the summary and metadata.yaml are on disk
         total = recorder.message_count
