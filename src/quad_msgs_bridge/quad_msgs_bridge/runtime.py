@@ -24,6 +24,7 @@ import rclpy.logging
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from . import readers
@@ -304,27 +305,46 @@ def flush_publishers(
     return result
 
 
-def gone_readers(node: Node, topic: str) -> list[int]:
-    """The process ids (low 16 bits) of ``topic``'s readers on this machine whose process is gone.
+def node_participant(node: Node) -> bytes | None:
+    """The GUID prefix of ``node``'s DDS participant, from one of its own endpoints in the graph
+    (its /rosout publisher, which every rclpy node has, else any of its publishers)."""
+    topics = ["/rosout", *(pub.topic_name for pub in node.publishers)]
+    for topic in topics:
+        for info in node.get_publishers_info_by_topic(topic):
+            if info.node_name == node.get_name() and info.node_namespace == node.get_namespace():
+                return readers.participant_of(bytes(info.endpoint_gid))
+    return None
+
+
+def readers_outside(node: Node, topic: str) -> list[readers.Reader]:
+    """``topic``'s reliable readers in other participants of this machine, each with its process's state.
 
     A Fast DDS GUID carries its host's id (bytes 2-3) and the low 16 bits of its process id
-    (bytes 4-5, readers.guid_pid16); a reader of another host or vendor, or whose pid bits
-    some live process holds, counts as alive: the flush then waits for it as before.
+    (bytes 4-5, readers.guid_pid16). A reader of another host or vendor is left out, and so is
+    everything when this node's own GUID is not of that layout, or the system has no /proc.
     """
     if not Path("/proc/self/stat").exists():
         return []  # not Linux: nothing to tell a gone process by
-    own = [bytes(i.endpoint_gid) for i in node.get_publishers_info_by_topic(topic) if i.node_name == node.get_name()]
-    if not own or own[0][:2] != _FASTDDS_VENDOR or readers.guid_pid16(own[0]) != os.getpid() & 0xFFFF:
+    own = node_participant(node)
+    if own is None or own[:2] != _FASTDDS_VENDOR or readers.guid_pid16(own) != os.getpid() & 0xFFFF:
         return []  # not the GUID layout this reads
-    host = own[0][2:4]
-    gone = set()
+    whole = readers.pid_is_16_bits()
+    found = []
     for info in node.get_subscriptions_info_by_topic(topic):
         gid = bytes(info.endpoint_gid)
-        if gid[:2] == _FASTDDS_VENDOR and gid[2:4] == host:
-            pid = readers.guid_pid16(gid)
-            if readers.process_state(pid) == "gone":
-                gone.add(pid)
-    return sorted(gone)
+        if readers.participant_of(gid) == own or gid[:2] != _FASTDDS_VENDOR or gid[2:4] != own[2:4]:
+            continue
+        if info.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+            continue  # sends no acknowledgements: nobody waits for it
+        pid = readers.guid_pid16(gid)
+        name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+        found.append(readers.Reader(node=name, pid16=pid, state=readers.process_state(pid), whole_pid=whole))
+    return found
+
+
+def gone_readers(node: Node, topic: str) -> list[int]:
+    """The process ids (low 16 bits) of ``topic``'s readers outside whose process is gone."""
+    return sorted({r.pid16 for r in readers_outside(node, topic) if r.state == "gone"})
 
 
 @dataclass

@@ -20,17 +20,8 @@ from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 
 from quad_msgs_bridge.intra import IntraProcess
-from quad_msgs_bridge.readers import (
-    AckGate,
-    Reader,
-    Settle,
-    describe_readers,
-    guid_pid16,
-    participant_of,
-    pid_is_16_bits,
-    process_state,
-)
-from quad_msgs_bridge.runtime import gone_readers
+from quad_msgs_bridge.readers import AckGate, Settle, describe_readers
+from quad_msgs_bridge.runtime import gone_readers, readers_outside
 
 
 class PublisherAcks:
@@ -72,7 +63,6 @@ class OutsideReaders:
         self.node = node
         self._own = own  # asked each time: a node adds publishers as it builds its sensors
         self._wrapped: dict[int, PublisherAcks] = {}
-        self._participant: bytes | None = None
         self._settle_bound = settle
         self.settle_seconds = 0.0
         self.gate = AckGate(
@@ -140,25 +130,4 @@ class OutsideReaders:
     # -- naming a reader that stalled ------------------------------------------------------
 
     def name_readers(self, topic: str) -> str:
-        own = self._own_participant()
-        whole = pid_is_16_bits()
-        readers = []
-        for info in self.node.get_subscriptions_info_by_topic(topic):
-            gid = bytes(info.endpoint_gid)
-            if participant_of(gid) == own or info.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
-                continue
-            pid16 = guid_pid16(gid)
-            name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
-            readers.append(Reader(node=name, pid16=pid16, state=process_state(pid16), whole_pid=whole))
-        return describe_readers(readers)
-
-    def _own_participant(self) -> bytes:
-        if self._participant is None:
-            node = self.node
-            for pub in self._own():
-                for info in node.get_publishers_info_by_topic(pub.topic_name):
-                    if info.node_name == node.get_name() and info.node_namespace == node.get_namespace():
-                        self._participant = participant_of(bytes(info.endpoint_gid))
-                        return self._participant
-            return b""
-        return self._participant
+        return describe_readers(readers_outside(self.node, topic))
