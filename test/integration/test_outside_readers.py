@@ -56,6 +56,16 @@ def cpu_hog(procs: list[subprocess.Popen[bytes]]) -> Iterator[subprocess.Popen[b
     yield hog
 
 
+def fly_to_the_end(out: Path) -> FlyRun:
+    """The paper's test in the default layout; it must end with 0. Whatever is left of it is killed."""
+    flight = FlyRun(out, ("--no-plot",)).start()
+    try:
+        assert flight.wait(GUARD) == 0, flight.stderr
+    finally:
+        flight.kill_all()
+    return flight
+
+
 def flown_stamps(bag: Path, topic: str) -> list[int]:
     """The header stamps of ``topic`` in the flight's bag, in the order recorded."""
     (path,) = bag.glob("*.mcap")
@@ -81,11 +91,7 @@ def test_readers_started_before_fly_get_every_message_from_step_0(
     ):
         procs.append(start_reader(out, *args))
     wait_ready(slow, deep)
-    flight = FlyRun(tmp_path / "flight", ("--no-plot",)).start()
-    try:
-        assert flight.wait(GUARD) == 0, flight.stderr
-    finally:
-        flight.kill_all()
+    flight = fly_to_the_end(tmp_path / "flight")
     for reader in procs[-2:]:
         reader.wait(timeout=GUARD)  # each ends when nothing came for 3 s
     summary = flight.summary()
@@ -112,11 +118,7 @@ def test_a_reader_killed_mid_flight_is_named_and_the_flight_finishes(
     procs.append(reader)
     procs.append(start_reader(deep, "--qos", "transient_local", "--name", "deep_reader", "/odom", "/clock"))
     wait_ready(doomed, deep)
-    flight = FlyRun(tmp_path / "flight", ("--no-plot",)).start()
-    try:
-        assert flight.wait(GUARD) == 0, flight.stderr
-    finally:
-        flight.kill_all()
+    flight = fly_to_the_end(tmp_path / "flight")
     assert reader.wait(timeout=GUARD) == -signal.SIGKILL
     summary = flight.summary()
     assert summary["status"] == "ok"
