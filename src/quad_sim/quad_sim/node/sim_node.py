@@ -84,6 +84,7 @@ class SimNode(ComposableNode):
         except SimError as exc:
             raise ConfigError(str(exc)) from None
         self.fleet = built.world
+        self._world_closed = False
         positions, physics_rate, sensor_rate = spec.positions, spec.physics_rate, spec.sensor_rate
         self.wait_for_subscribers = int(values["wait_for_subscribers"])
         # Its own bound: discovery on a loaded machine may take longer than a step may.
@@ -168,6 +169,14 @@ class SimNode(ComposableNode):
             f"{self.vehicle.name} {where}, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}, "
             f"on_timeout={self.settings.on_timeout.value}{_camera_line(built.cameras)}"
         )
+
+    def destroy_node(self) -> None:
+        """The node, then its world: a PyBullet client holds 35 MB of native memory that nothing
+        else frees, and a process that flies many flights (a campaign worker) held 3.5 GB after 100."""
+        super().destroy_node()
+        if not self._world_closed:
+            self._world_closed = True
+            self.fleet.close()
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         """Live changes take effect at the next step; a refused one changes nothing."""

@@ -42,19 +42,6 @@ def build_node(spec: NodeSpec) -> Node:
     return node
 
 
-def release(node: Node) -> None:
-    """What a node holds beyond rclpy and its process would give back on exit: the simulator's world.
-
-    Each world is a PyBullet client, 35 MB of native memory that nothing else frees: a
-    process that flew 100 flights held 3.5 GB (issue 21 item 4). SimNode's destroy_node leaves it
-    open (alone in its process, the process's exit frees it), so the graph that built it closes it.
-    """
-    world = getattr(node, "fleet", None)
-    close = getattr(world, "close", None)
-    if callable(close):
-        close()
-
-
 @dataclass
 class ComposedResult:
     code: int  # the simulator's exit code, as its process would have returned it
@@ -99,9 +86,6 @@ class ComposedGraph:
                 if node in self.executor.get_nodes():
                     self.executor.remove_node(node)
                 node.destroy_node()
-        with steps.step("world"):
-            for node in self.nodes:
-                release(node)
         self.nodes.clear()
 
     def run(self, stop: threading.Event) -> ComposedResult:
