@@ -459,7 +459,7 @@ def _fly_composed(
 ) -> None:
     """The simulator's loop drives the one executor; progress comes from a wall-clock timer on it.
 
-    ``steps`` gets the graph's way out (flush, destroy, world), each step timed."""
+    ``steps`` gets the graph's way out (flush, destroy), each step timed."""
 
     flying = [True]  # the timer may fire while the last messages drain: the progress line ends once
 
