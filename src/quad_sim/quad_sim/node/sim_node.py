@@ -41,6 +41,7 @@ from quad_sim.physics.scenery import LandingPad, object_name
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.state import RigidBodyState, SensorFrame
+from quad_sim.world.cameras import CameraPipeline, camera_pipeline
 from quad_sim.world.description import description_urdf
 from quad_sim.world.factory import build_world
 from quad_sim.world.frames import vehicle_frames
@@ -85,6 +86,7 @@ class SimNode(ComposableNode):
             raise ConfigError(str(exc)) from None
         self.fleet = built.world
         self._world_closed = False
+        self.cameras: CameraPipeline | None = None  # set once the links exist
         positions, physics_rate, sensor_rate = spec.positions, spec.physics_rate, spec.sensor_rate
         self.wait_for_subscribers = int(values["wait_for_subscribers"])
         # Its own bound: discovery on a loaded machine may take longer than a step may.
@@ -133,6 +135,13 @@ class SimNode(ComposableNode):
                 link.add_barometer(baro)
             if camera is not None:
                 link.add_camera(camera)
+        try:
+            # Last of what can fail here: its worker processes are stopped by destroy_node.
+            self.cameras = camera_pipeline(spec, built, values["camera_workers"])
+        except SimError as exc:
+            self.fleet.close()
+            self._world_closed = True
+            raise ConfigError(str(exc)) from None
         self._publish_description([None if c is None else c.source.params for c in built.cameras])
         camera_rates = [c.source.params.rate for c in built.cameras if c is not None]
         window = window_for_camera(
@@ -167,13 +176,15 @@ class SimNode(ComposableNode):
         where = f"at {positions[0]} m" if len(positions) == 1 else f"x{len(positions)} at {list(positions)} m"
         self.get_logger().info(
             f"{self.vehicle.name} {where}, physics {physics_rate:g} Hz, sensors {sensor_rate:g} Hz, {mode}, "
-            f"on_timeout={self.settings.on_timeout.value}{_camera_line(built.cameras)}"
+            f"on_timeout={self.settings.on_timeout.value}{_camera_line(built.cameras, self.cameras)}"
         )
 
     def destroy_node(self) -> None:
         """The node, then its world: a PyBullet client holds 35 MB of native memory that nothing
         else frees, and a process that flies many flights (a campaign worker) held 3.5 GB after 100."""
         super().destroy_node()
+        if self.cameras is not None:
+            self.cameras.close()  # its render workers' processes, on every way out
         if not self._world_closed:
             self._world_closed = True
             self.fleet.close()
@@ -264,8 +275,20 @@ class SimNode(ComposableNode):
         return self._context_up
 
     def _sample_optional(self, stamp_ns: int) -> None:
-        for link, state in zip(self.links, self.fleet.states, strict=True):
+        states = self.fleet.states
+        for link, state in zip(self.links, states, strict=True):
             link.sample_optional(stamp_ns, state)
+        if self.cameras is not None:
+            # Frames due now start rendering; those whose step has come (this one, in process,
+            # or delay_steps before it) are published, waiting for their renderer if need be.
+            for i, frame in self.cameras.step(stamp_ns, states):
+                self.links[i].send_camera(frame)
+
+    def _drain_cameras(self) -> None:
+        """The run ends: the frames still in flight go out at its last step."""
+        if self.cameras is not None:
+            for i, frame in self.cameras.drain():
+                self.links[i].send_camera(frame)
 
     def _run(self, executor: Executor) -> None:
         fleet = self.fleet
@@ -285,6 +308,7 @@ class SimNode(ComposableNode):
         while self._running():
             if self.duration_ns and stamp_ns >= self.duration_ns:
                 self.get_logger().info(f"reached {stamp_ns / 1e9:.3f} s of sim time")
+                self._drain_cameras()
                 self._flush()
                 return
             t0 = clock()
@@ -471,14 +495,20 @@ class SimNode(ComposableNode):
         executor.spin_once(timeout_sec=0.0)
 
 
-def _camera_line(cameras: Sequence[CameraSensor | None]) -> str:
+def _camera_line(cameras: Sequence[CameraSensor | None], pipeline: CameraPipeline | None) -> str:
     """Which camera and renderer run: a benchmark or a user comparing images must know which one drew them."""
     camera = next((c for c in cameras if c is not None), None)
-    if camera is None:
+    if camera is None or pipeline is None:
         return ""
     params = camera.source.params
+    where = (
+        "in process, each frame published on its step"
+        if not pipeline.workers
+        else f"in {pipeline.workers} worker process(es), each frame published {pipeline.delay_steps} steps later"
+    )
     return (
-        f", camera {params.width}x{params.height} at {params.rate:g} Hz on the {camera.source.renderer.value} renderer"
+        f", camera {params.width}x{params.height} at {params.rate:g} Hz on the {camera.source.renderer.value} "
+        f"renderer, {where}"
     )
 
 

@@ -129,6 +129,11 @@ PARAMETERS: dict[str, Param] = {
     "camera_renderer": Param(
         "tiny", "renderer of the suite's camera: tiny (PyBullet's CPU TinyRenderer) or egl (OpenGL via libEGL)"
     ),
+    "camera_workers": Param(
+        1,
+        "processes that render the camera while the physics steps (0: on the physics client, each frame "
+        "published on its own step; W: frames published a fixed number of steps later, world/cameras.py)",
+    ),
     "gyro_noise_std": Param(0.0, "white gyro noise, rad/s per sample (0 = ideal)"),
     "accel_noise_std": Param(0.0, "white accelerometer noise, m/s^2 per sample (0 = ideal)"),
     "crash_speed": Param(2.0, "m/s: ground contact faster than this is a crash event", live=True),

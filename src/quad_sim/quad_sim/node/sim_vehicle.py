@@ -20,7 +20,7 @@ from quad_msgs_bridge.errors import MessageError
 from quad_msgs_bridge.runtime import RateLimitedLog
 from quad_msgs_bridge.vehicle import VehicleParams
 from quad_sim.sensors.barometer import Barometer
-from quad_sim.sensors.camera_sensor import CameraSensor
+from quad_sim.sensors.camera_sensor import CameraFrame, CameraSensor
 from quad_sim.sensors.gps import Gps
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.frames import frame_prefix
@@ -108,6 +108,7 @@ class VehicleLink:
         )
         # The optional sensors, bound once: the loop calls each without asking what it is.
         self._optional: list[Callable[[int, RigidBodyState], None]] = []
+        self._send_camera: Callable[[CameraFrame], None] | None = None
 
     @property
     def label(self) -> str:
@@ -236,38 +237,39 @@ class VehicleLink:
         self._optional.append(sample)
 
     def add_camera(self, camera: CameraSensor) -> None:
-        """Colour, depth and their CameraInfo on the frame's step, rendered from the state of that step."""
+        """Colour, depth and their CameraInfo; the frames come from the node's camera pipeline
+        (world/cameras.py), which says at which step each goes out (send_camera)."""
         colour = Channel(self._node, contract.CAMERA_IMAGE, self._ledger, self.namespace)
         depth = Channel(self._node, contract.CAMERA_DEPTH_IMAGE, self._ledger, self.namespace)
         info_ch = Channel(self._node, contract.CAMERA_INFO, self._ledger, self.namespace)
         info = camera.info
         optical = self._camera_frame
 
-        def sample(stamp_ns: int, state: RigidBodyState) -> None:
-            if camera.due(stamp_ns):
-                frame = camera.sample(stamp_ns, state.position, state.orientation)
-                # publish() returns once the middleware holds the message, so the step
-                # after this one is not made before every frame of this one is out.
-                colour.send(
-                    conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.rgb, encoding="rgb8", frame_id=optical)
+        def send(frame: CameraFrame) -> None:
+            # Stamped with the step the frame shows, whichever step publishes it. publish()
+            # returns once the middleware holds the message.
+            stamp_ns = frame.stamp_ns
+            colour.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.rgb, encoding="rgb8", frame_id=optical))
+            depth.send(conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.depth, encoding="32FC1", frame_id=optical))
+            info_ch.send(
+                conversions.camera_info_msg(
+                    stamp_ns=stamp_ns,
+                    width=info.width,
+                    height=info.height,
+                    k=info.k,
+                    p=info.p,
+                    d=info.d,
+                    r=info.r,
+                    frame_id=optical,
                 )
-                depth.send(
-                    conversions.image_msg(stamp_ns=stamp_ns, pixels=frame.depth, encoding="32FC1", frame_id=optical)
-                )
-                info_ch.send(
-                    conversions.camera_info_msg(
-                        stamp_ns=stamp_ns,
-                        width=info.width,
-                        height=info.height,
-                        k=info.k,
-                        p=info.p,
-                        d=info.d,
-                        r=info.r,
-                        frame_id=optical,
-                    )
-                )
+            )
 
-        self._optional.append(sample)
+        self._send_camera = send
+
+    def send_camera(self, frame: CameraFrame) -> None:
+        if self._send_camera is None:
+            raise RuntimeError(f"{self.label} has no camera")  # the pipeline only has frames of cameras
+        self._send_camera(frame)
 
     def sample_optional(self, stamp_ns: int, state: RigidBodyState) -> None:
         for sample in self._optional:

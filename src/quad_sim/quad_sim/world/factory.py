@@ -16,6 +16,7 @@ import numpy as np
 
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.physics.aero_config import load_effects
+from quad_sim.physics.backend import PhysicsBackend
 from quad_sim.physics.factory import BackendKind, make_backend
 from quad_sim.physics.scenery import EMPTY, CheckerboardGround, PlainGround, Scenery, in_the_way
 from quad_sim.sensors.barometer import Barometer
@@ -84,15 +85,7 @@ def build_world(spec: WorldSpec) -> BuiltWorld:
     noises = [_noise(spec, spec.sensors.imu, i, imu) for i, (imu, _, _, _) in enumerate(streams)]
     effects = [load_effects(spec.aero, spec.vehicle, np.random.default_rng(wind)) for *_, wind in streams]
     speed = None if spec.initial_rotor_speed < spec.vehicle.min_speed else spec.initial_rotor_speed
-    backend = make_backend(
-        spec.backend,
-        spec.vehicle,
-        dt=1.0 / spec.physics_rate,
-        positions=_load_positions(spec),
-        gui=spec.gui,
-        scenery=spec.scenery,
-        prepare=_check_camera(spec),
-    )
+    backend = build_backend(spec)
     try:
         world = World(
             spec.vehicle,
@@ -114,6 +107,23 @@ def build_world(spec: WorldSpec) -> BuiltWorld:
         world.close()
         raise
     return BuiltWorld(world, gps, baro, cameras)
+
+
+def build_backend(spec: WorldSpec, *, gui: bool | None = None) -> PhysicsBackend:
+    """The engine with the ground, the scenery and the bodies of ``spec``, as build_world makes it.
+
+    A camera's render worker (world/render_worker.py) builds its copy of the world here too, so
+    whatever a world file adds is in both (``gui``: override the spec's, the worker has none).
+    """
+    return make_backend(
+        spec.backend,
+        spec.vehicle,
+        dt=1.0 / spec.physics_rate,
+        positions=_load_positions(spec),
+        gui=spec.gui if gui is None else gui,
+        scenery=spec.scenery,
+        prepare=_check_camera(spec),
+    )
 
 
 def check_clear(spec: WorldSpec) -> None:

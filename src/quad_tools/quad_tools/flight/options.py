@@ -26,6 +26,7 @@ from quad_sim.physics.scenery import load_scenery
 from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
 from quad_sim.sensors.sensor_config import load_sensors
+from quad_sim.world.cameras import MAX_WORKERS, check_workers
 from quad_sim.world.formation import Formation, formation_positions
 from quad_tools.bridge import DEFAULT_PORT as FOXGLOVE_PORT
 from quad_tools.bridge import WHAT as FOXGLOVE_WHAT
@@ -64,6 +65,14 @@ def _non_negative_float(text: str) -> float:
     if not (math.isfinite(value) and value >= 0.0):
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
+
+
+def _camera_workers(text: str) -> int:
+    """argparse type: camera_workers, checked as sim_node checks it."""
+    try:
+        return check_workers(int(text))
+    except (ValueError, SimConfigError):
+        raise argparse.ArgumentTypeError(f"must be an integer in [0, {MAX_WORKERS}], got {text}") from None
 
 
 def _number(text: str) -> float:
@@ -128,6 +137,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=Renderer.TINY.value,
         help="renderer of the suite's camera: tiny (default: CPU, everywhere, the same pixels on every machine) "
         "or egl (OpenGL through libEGL, where it loads)",
+    )
+    parser.add_argument(
+        "--camera-workers",
+        type=_camera_workers,
+        default=1,
+        metavar="N",
+        help="processes that render the camera while the physics steps (default 1: each frame is published a "
+        "fixed number of steps after the step it shows, 16 at 30 Hz; 0: in the simulator, on its own step)",
     )
     parser.add_argument(
         "--gyro-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)"
@@ -306,6 +323,7 @@ def graph_specs(
         "aero": str(args.aero),
         "world": str(args.world),
         "camera_renderer": str(args.camera_renderer),
+        "camera_workers": int(args.camera_workers),
         "gyro_noise_std": float(args.gyro_noise),
         "accel_noise_std": float(args.accel_noise),
         "sensor_rate": SENSOR_RATE,
