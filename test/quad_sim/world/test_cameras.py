@@ -1,0 +1,174 @@
+"""The camera pipeline's schedule, on stand-in renderers: which step renders a frame, which publishes it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quad_sim.errors import SimConfigError
+from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera_config import CameraParams
+from quad_sim.sensors.camera_sensor import CameraSensor
+from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderError, RenderJob, View
+from quad_sim.state import RigidBodyState
+from quad_sim.world.cameras import MAX_WORKERS, CameraPipeline, check_workers, delay_steps
+
+TICK_NS = 2_000_000  # the 500 Hz sensor step
+
+
+class _Pixels:
+    def __init__(self, value: int) -> None:
+        self.rgb = np.full((2, 2, 3), value % 256, dtype=np.uint8)
+        self.depth = np.full((2, 2), float(value), dtype=np.float32)
+
+
+class FakeCamera:
+    """A FrameSource whose 'image' is the x position it was rendered from (in mm), so a frame names its state."""
+
+    def __init__(self, rate: float = 30.0) -> None:
+        self.params = CameraParams(enabled=True, width=2, height=2, rate=rate)
+        self.renderer = Renderer.TINY
+        self.info = None
+
+    def render(self, position: object, orientation: object) -> _Pixels:
+        return _Pixels(round(1000 * float(position[0])))  # type: ignore[index]
+
+
+class Recording:
+    """A ViewRenderer that says which tick began and ended each job, and draws what FakeCamera draws."""
+
+    def __init__(self, log: list[tuple[str, int, int]], name: int, clock: list[int]) -> None:
+        self.renderer = Renderer.TINY
+        self._log, self._name, self._clock = log, name, clock
+        self._job: RenderJob | None = None
+
+    @property
+    def busy(self) -> bool:
+        return self._job is not None
+
+    def begin(self, job: RenderJob) -> None:
+        if self._job is not None:
+            raise RenderError("begun twice")
+        self._log.append(("begin", self._name, self._clock[0]))
+        self._job = job
+
+    def end(self) -> list[View]:
+        assert self._job is not None
+        job, self._job = self._job, None
+        self._log.append(("end", self._name, self._clock[0]))
+        xs = [round(1000 * job.bodies[i].position[0]) for i in job.cameras]
+        return [View(_Pixels(x).rgb, np.zeros((2, 2), np.float32)) for x in xs]
+
+    def close(self) -> None:
+        self._job = None
+
+
+def state(x: float) -> RigidBodyState:
+    return RigidBodyState(np.array([x, 0.0, 1.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
+
+
+def fly(pipeline: CameraPipeline, steps: int, clock: list[int], vehicles: int = 1) -> list[tuple[int, int, int]]:
+    """(publishing tick, vehicle, the frame's stamp tick) for each frame, the state at tick k having x = k mm."""
+    out = []
+    for tick in range(steps + 1):
+        clock[0] = tick
+        for i, frame in pipeline.step(tick * TICK_NS, [state(tick / 1000 + 10 * v) for v in range(vehicles)]):
+            assert int(frame.rgb[0, 0, 0]) == (frame.stamp_ns // TICK_NS + 10_000 * i) % 256  # the state of its stamp
+            out.append((tick, i, frame.stamp_ns // TICK_NS))
+    for i, frame in pipeline.drain():
+        out.append((steps, i, frame.stamp_ns // TICK_NS))
+    return out
+
+
+def frame_ticks(steps: int) -> list[int]:
+    return [s for s in (round(k * 50 / 3) for k in range(steps)) if s <= steps]
+
+
+def test_the_delay_is_zero_in_process_and_the_fewest_steps_to_the_wth_next_frame_with_workers() -> None:
+    assert delay_steps(30.0, TICK_NS, 0) == 0
+    assert delay_steps(30.0, TICK_NS, 1) == 16  # frames 16 or 17 steps apart
+    assert delay_steps(30.0, TICK_NS, 2) == 33  # frame k + 2 is 33 or 34 steps after frame k
+    assert delay_steps(500.0, TICK_NS, 1) == 1  # a frame every step: out on the next one
+    for workers in (1, 2, 3):  # never a frame k + W before frame k is out
+        d = delay_steps(30.0, TICK_NS, workers)
+        ticks = frame_ticks(1000)
+        assert all(b - a >= d for a, b in zip(ticks, ticks[workers:], strict=False))
+
+
+def test_camera_workers_is_checked_with_one_line() -> None:
+    assert check_workers(0) == 0 and check_workers(MAX_WORKERS) == MAX_WORKERS
+    for bad in (-1, MAX_WORKERS + 1, 1.5, True, "1"):
+        with pytest.raises(SimConfigError, match=r"camera_workers must be an integer in \[0, 8\]"):
+            check_workers(bad)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_each_frame_is_of_its_step_and_published_a_fixed_delay_later(workers: int) -> None:
+    log: list[tuple[str, int, int]] = []
+    clock = [0]
+    renderers = [Recording(log, w, clock) for w in range(workers)]
+    d = delay_steps(30.0, TICK_NS, workers)
+    pipeline = CameraPipeline([CameraSensor(FakeCamera(), TICK_NS)], renderers, delay_steps=d, sensor_period_ns=TICK_NS)
+    out = fly(pipeline, 500, clock)
+    ticks = frame_ticks(500)
+    assert [stamp for _, _, stamp in out] == ticks  # every frame, once, in order
+    # On its stamp's step + d, or at the run's last step for those still in flight when it ends.
+    assert [pub for pub, _, _ in out] == [min(t + d, 500) for t in ticks]
+    begun = [(w, t) for kind, w, t in log if kind == "begin"]
+    assert begun == [(k % workers, t) for k, t in enumerate(ticks)]  # the workers in turn
+
+
+def test_in_process_each_frame_goes_out_on_its_own_step() -> None:
+    camera = FakeCamera()
+    pipeline = CameraPipeline(
+        [CameraSensor(camera, TICK_NS)], [InProcessRenderer([camera])], delay_steps=0, sensor_period_ns=TICK_NS
+    )
+    out = fly(pipeline, 100, [0])
+    assert [(pub, stamp) for pub, _, stamp in out] == [(t, t) for t in frame_ticks(100)]
+
+
+def test_several_vehicles_each_get_their_own_view_and_one_without_a_camera_none() -> None:
+    log: list[tuple[str, int, int]] = []
+    clock = [0]
+    cameras = [CameraSensor(FakeCamera(), TICK_NS), None, CameraSensor(FakeCamera(), TICK_NS)]
+    pipeline = CameraPipeline(cameras, [Recording(log, 0, clock)], delay_steps=16, sensor_period_ns=TICK_NS)
+    out = fly(pipeline, 50, clock, vehicles=3)
+    assert [(i, stamp) for _, i, stamp in out] == [(i, t) for t in frame_ticks(50) for i in (0, 2)]
+
+
+def test_a_delay_too_short_for_the_workers_is_caught_not_a_frame_lost() -> None:
+    clock = [0]
+    pipeline = CameraPipeline(
+        [CameraSensor(FakeCamera(rate=500.0), TICK_NS)],
+        [Recording([], 0, clock)],
+        delay_steps=2,  # a frame every step, one worker: frame k + 1 is due before frame k is out
+        sensor_period_ns=TICK_NS,
+    )
+    with pytest.raises(RenderError, match="begun twice"):
+        fly(pipeline, 5, clock)
+
+
+def test_the_pipeline_refuses_what_it_cannot_schedule() -> None:
+    cameras = [CameraSensor(FakeCamera(), TICK_NS)]
+    with pytest.raises(SimConfigError, match="camera pipeline: no renderer"):
+        CameraPipeline(cameras, [], delay_steps=0, sensor_period_ns=TICK_NS)
+    with pytest.raises(SimConfigError, match="delay_steps must be >= 0, got -1"):
+        CameraPipeline(cameras, [InProcessRenderer([FakeCamera()])], delay_steps=-1, sensor_period_ns=TICK_NS)
+
+
+def test_the_in_process_renderer_says_what_is_wrong() -> None:
+    with pytest.raises(RenderError, match="no vehicle has a camera"):
+        InProcessRenderer([None])
+    renderer = InProcessRenderer([FakeCamera(), None])
+    pose = BodyPose((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    with pytest.raises(RenderError, match="ended that was never begun"):
+        renderer.end()
+    with pytest.raises(RenderError, match="vehicle 1 has no camera"):
+        renderer.begin(RenderJob((pose, pose), (1,)))
+    renderer.begin(RenderJob((pose, pose), (0,)))
+    assert renderer.busy
+    with pytest.raises(RenderError, match="begun while the previous one was not ended"):
+        renderer.begin(RenderJob((pose, pose), (0,)))
+    assert len(renderer.end()) == 1 and not renderer.busy
+    with pytest.raises(RenderError, match=r"cameras \[2\] name no vehicle \(there are 2\)"):
+        RenderJob((pose, pose), (2,))
