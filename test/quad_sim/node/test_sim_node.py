@@ -221,3 +221,34 @@ def test_a_reader_that_never_appears_ends_the_start_up_with_its_own_code(monkeyp
         assert e.value.code == EXIT_STARTUP
         assert node.published["odom"] >= 2  # step 0 was re-sent while it waited
         assert node.cost["steps"] == 0
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_destroy_node_stops_the_camera_workers() -> None:
+    nodes = make_node("sensors:=camera", "camera_workers:=2")
+    node = next(nodes)
+    assert node.cameras is not None and node.cameras.workers == 2 and node.cameras.delay_steps == 33
+    pids = [getattr(r, "pid", None) for r in node.cameras.renderers]
+    assert all(pid is not None and _running(pid) for pid in pids)
+    nodes.close()  # make_node's way out: destroy_node
+    assert not any(pid is not None and _running(pid) for pid in pids)
+
+
+def test_no_camera_workers_renders_in_process_on_each_frames_own_step() -> None:
+    for node in make_node("sensors:=camera", "camera_workers:=0"):
+        assert node.cameras is not None and node.cameras.workers == 0 and node.cameras.delay_steps == 0
+
+
+def test_a_bad_camera_workers_is_refused_with_its_line() -> None:
+    from quad_msgs_bridge.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"camera_workers must be an integer in \[0, 8\], got 9"):
+        for _ in make_node("sensors:=camera", "camera_workers:=9"):
+            pass

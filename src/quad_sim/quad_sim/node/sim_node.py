@@ -40,6 +40,7 @@ from quad_sim.errors import SimError
 from quad_sim.physics.scenery import LandingPad, object_name
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
+from quad_sim.sensors.render_backend import RenderError
 from quad_sim.state import RigidBodyState, SensorFrame
 from quad_sim.world.cameras import CameraPipeline, camera_pipeline
 from quad_sim.world.description import description_urdf
@@ -281,13 +282,21 @@ class SimNode(ComposableNode):
         if self.cameras is not None:
             # Frames due now start rendering; those whose step has come (this one, in process,
             # or delay_steps before it) are published, waiting for their renderer if need be.
-            for i, frame in self.cameras.step(stamp_ns, states):
+            try:
+                frames = self.cameras.step(stamp_ns, states)
+            except RenderError as exc:
+                raise RunFailed(f"camera at {stamp_ns / 1e9:.3f} s: {exc}") from None
+            for i, frame in frames:
                 self.links[i].send_camera(frame)
 
     def _drain_cameras(self) -> None:
         """The run ends: the frames still in flight go out at its last step."""
         if self.cameras is not None:
-            for i, frame in self.cameras.drain():
+            try:
+                frames = self.cameras.drain()
+            except RenderError as exc:
+                raise RunFailed(f"camera at the end: {exc}") from None
+            for i, frame in frames:
                 self.links[i].send_camera(frame)
 
     def _run(self, executor: Executor) -> None:

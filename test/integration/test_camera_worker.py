@@ -1,0 +1,125 @@
+"""The camera's render worker in real flights: the reference's frames, and no process left on any way out.
+
+test_camera.py checks the frames of the default flight (one worker) against the poses of
+their stamps; here the same flight in process (--camera-workers 0, the reference) must give
+the same frames, and the worker must be gone after a normal end, Ctrl-C, and its own death.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+from rosharness import fresh_domain
+
+pytestmark = pytest.mark.integration
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+WORKER = "quad_sim.world.render_worker"
+
+
+def workers_of(mark: str) -> list[int]:
+    """Live render workers started under the environment mark ``mark`` (whoever their parent is now)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if WORKER.encode() not in (entry / "cmdline").read_bytes():
+                continue
+            if f"QUADSIM_TEST_MARK={mark}".encode() not in (entry / "environ").read_bytes():
+                continue
+            if (entry / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                continue
+        except OSError:
+            continue
+        found.append(int(entry.name))
+    return found
+
+
+def start(out: Path, mark: str, *extra: str) -> subprocess.Popen[str]:
+    fresh_domain()
+    args = [QUADSIM, "fly", "--sensors", "camera", "--world", "checkerboard", "--out", str(out), "--quiet"]
+    return subprocess.Popen(
+        [*args, "--no-plot", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "QUADSIM_TEST_MARK": mark},
+    )
+
+
+def wait_for_worker(proc: subprocess.Popen[str], mark: str, timeout: float = 120.0) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = workers_of(mark)
+        if found:
+            return found[0]
+        assert proc.poll() is None, proc.communicate()[1]
+        time.sleep(0.1)
+    raise AssertionError(f"no render worker within {timeout:g} s")
+
+
+def images(bag: Path) -> dict[tuple[str, int], bytes]:
+    out = {}
+    with AnyReader([bag]) as reader:
+        wanted = [c for c in reader.connections if c.topic.startswith("/camera/") and "info" not in c.topic]
+        for conn, _, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            out[(conn.topic, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)] = bytes(msg.data)
+    return out
+
+
+def test_the_worker_flies_the_reference_frames_and_is_gone_after_the_end(tmp_path: Path) -> None:
+    mark = uuid.uuid4().hex
+    runs = {}
+    for name, extra in (("reference", ("--camera-workers", "0")), ("worker", ())):
+        proc = start(tmp_path / name, mark, "--duration", "0.5", *extra)
+        try:
+            _, err = proc.communicate(timeout=600)
+        finally:
+            proc.kill()
+        assert proc.returncode == 0, err
+        runs[name] = images(tmp_path / name / "bag")
+    assert len(runs["reference"]) == 2 * 16  # colour and depth, 30 Hz on [0, 0.5] s
+    assert runs["worker"] == runs["reference"]  # the same frames, stamped the same
+    assert workers_of(mark) == []
+
+
+def test_ctrl_c_stops_the_render_worker(tmp_path: Path) -> None:
+    mark = uuid.uuid4().hex
+    proc = start(tmp_path, mark, "--duration", "600")
+    try:
+        wait_for_worker(proc, mark)
+        time.sleep(1.0)  # flying, frames in flight
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert workers_of(mark) == []
+
+
+def test_a_render_worker_that_dies_ends_the_flight_with_one_line(tmp_path: Path) -> None:
+    mark = uuid.uuid4().hex
+    proc = start(tmp_path, mark, "--duration", "600")
+    try:
+        pid = wait_for_worker(proc, mark)
+        time.sleep(1.0)
+        os.kill(pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0
+    assert f"camera render worker (pid {pid}) has gone" in err, err
+    assert "Traceback" not in err
+    assert workers_of(mark) == []
