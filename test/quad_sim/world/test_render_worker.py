@@ -95,12 +95,11 @@ def assert_conforms(world: WorldSpec, frames: int = 6) -> None:
 
 
 def test_the_worker_gives_the_references_bytes_over_the_checkerboard() -> None:
-    """Its world lacks the hidden collision plane (render_worker._drop_undrawn); the pixels do not show it."""
     assert_conforms(spec())
 
 
 def test_the_worker_gives_the_references_bytes_over_the_bare_ground() -> None:
-    """There the collision plane is what the camera sees of the ground, and the worker keeps it."""
+    """There the collision plane is what the camera sees of the ground."""
     assert_conforms(spec(scenery=EMPTY, positions=((0.0, 0.0, 1.0),)), frames=3)
 
 

@@ -56,12 +56,17 @@ def fake_measurements(monkeypatch: pytest.MonkeyPatch) -> list[str]:
         return cam.RenderRun(width * height / 1e4, cam.TINY_IMPLEMENTATION)
 
     def fly_once(extra: tuple[str, ...], *, duration: float) -> measure.FlyRun:
-        on = "--sensors" in extra
-        flown.append(cam.CAMERA_ON if on else cam.CAMERA_OFF)
-        us = 1250.0 if on else 1000.0
-        recorded = {"sensor_msgs/msg/Image": 0} if on else {}
+        name = next(n for n, args in cam.FLIGHTS.items() if args == extra)
+        flown.append(name)
+        # Off 1000 us; in process +25 %, one worker +20 %, two +15 %.
+        us = {cam.CAMERA_OFF: 1000.0, cam.CAMERA_IN_PROCESS: 1250.0, cam.CAMERA_ON: 1200.0}.get(name, 1150.0)
+        recorded = {"sensor_msgs/msg/Image": 0} if name != cam.CAMERA_OFF else {}
         return measure.FlyRun(us, 2000.0 / us, 0.3, 190.0, None, recorded)
 
+    def frame_parts_ms(*, frames: int) -> dict[str, float]:
+        return {k: float(i + 1) for i, k in enumerate(cam.PARTS)}
+
+    monkeypatch.setattr(cam, "frame_parts_ms", frame_parts_ms)
     monkeypatch.setattr(cam, "render_run", render_run)
     monkeypatch.setattr(measure, "fly_once", fly_once)
     monkeypatch.setattr(measure, "physics_step_us", lambda vehicles: 100.0)
@@ -75,8 +80,9 @@ def test_camera_only_writes_its_own_files_and_figures(monkeypatch: pytest.Monkey
     )
     assert bench.main(args) == 0
     assert sorted(f.name for f in tmp_path.iterdir()) == ["benchmarks-camera.json", "benchmarks-camera.md"]
-    # The order of the two flights alternates between repeats.
-    assert flown == [cam.CAMERA_OFF, cam.CAMERA_ON, cam.CAMERA_ON, cam.CAMERA_OFF]
+    # The order of the flights alternates between repeats.
+    assert flown == [*cam.FLIGHTS, *reversed(cam.FLIGHTS)]
+    assert flown[:4] == [cam.CAMERA_OFF, cam.CAMERA_IN_PROCESS, cam.CAMERA_ON, cam.CAMERA_TWO_WORKERS]
     report = json.loads((tmp_path / "benchmarks-camera.json").read_text())
     section = report["camera"]
     assert section["renderers"]["tiny"]["ms_per_frame"]["320x240"]["median"] == pytest.approx(7.68)
@@ -87,16 +93,23 @@ def test_camera_only_writes_its_own_files_and_figures(monkeypatch: pytest.Monkey
         "ms_per_frame": {"160x120": None, "320x240": None, "640x480": None},
     }
     flight = section["flight"]
-    # rtf 2.0 off, 1.6 on: 1/1.6 - 1/2 = 0.125 wall s per sim s; 30 frames per sim s.
-    assert flight["wall_ms_per_sim_s"]["median"] == pytest.approx(125.0)
-    assert flight["wall_ms_per_frame"]["median"] == pytest.approx(125.0 / 30)
-    assert flight["per_step_over_physics"]["median"] == pytest.approx(2.5)  # (1250 - 1000) / 100
+    # The default (one worker): rtf 2.0 off, 2000/1200 on: 0.6 - 0.5 = 0.1 wall s per sim s; 30 frames a sim s.
+    assert flight["wall_ms_per_sim_s"]["median"] == pytest.approx(100.0)
+    assert flight["wall_ms_per_frame"]["median"] == pytest.approx(100.0 / 30)
+    assert flight["per_step_over_physics"]["median"] == pytest.approx(2.0)  # (1200 - 1000) / 100
+    costs = flight["costs"]
+    assert costs[cam.CAMERA_IN_PROCESS]["per_step_over_physics"]["median"] == pytest.approx(2.5)
+    assert costs[cam.CAMERA_TWO_WORKERS]["per_step_over_physics"]["median"] == pytest.approx(1.5)
+    assert flight["workers"] == {cam.CAMERA_IN_PROCESS: 0, cam.CAMERA_ON: 1, cam.CAMERA_TWO_WORKERS: 2}
+    assert flight["delay_steps"] == {cam.CAMERA_IN_PROCESS: 0, cam.CAMERA_ON: 16, cam.CAMERA_TWO_WORKERS: 33}
     assert flight["images_recorded"]["camera on"] == [0, 0]
+    assert section["parts_ms"]["no_mask"]["median"] == 2.0
     text = (tmp_path / "benchmarks-camera.md").read_text()
     assert text.startswith("# Benchmarks: the camera\n")
     assert "| tiny | 1.9 | 7.7 | 30.7 | TinyRenderer (PyBullet's CPU rasteriser, in this process) |" in text
     assert "| egl | not available | - | - | not available: no libEGL on this system |" in text
-    assert "A 30 Hz 320x240 camera costs 125.0 wall ms per sim second, beside a physics step of 100.0 us" in text
+    assert "A 30 Hz 320x240 camera costs 100.0 wall ms per sim second, beside a physics step of 100.0 us" in text
+    assert "| getCameraImage with ER_NO_SEGMENTATION_MASK (what the camera asks for) | 2.00 |" in text
     assert "The camera-on flights recorded no image" in text
 
 
@@ -181,11 +194,31 @@ def hand_made_section(*, images: list[int | None]) -> dict[str, Any]:
             "camera": {"rate": 30.0, "width": 320, "height": 240},
             "physics_step_us": stat(160.0, 150.0, 170.0),
             "camera off": {"us_per_step": stat(800, 780, 820), "real_time_factor": stat(2.5, 2.4, 2.6)},
-            "camera on": {"us_per_step": stat(2800, 2700, 2900), "real_time_factor": stat(0.71, 0.69, 0.74)},
-            "wall_ms_per_sim_s": stat(1000.0, 950.0, 1050.0),
-            "wall_ms_per_frame": stat(33.3, 31.7, 35.0),
-            "per_step_over_physics": stat(12.5, 11.8, 13.0),
-            "images_recorded": {"camera off": [0, 0, 0], "camera on": images},
+            "camera on, in process": {
+                "us_per_step": stat(2800, 2700, 2900),
+                "real_time_factor": stat(0.71, 0.69, 0.74),
+            },
+            "camera on": {"us_per_step": stat(1600, 1500, 1700), "real_time_factor": stat(1.25, 1.2, 1.3)},
+            "flights": ["camera off", "camera on, in process", "camera on"],
+            "workers": {"camera on, in process": 0, "camera on": 1},
+            "delay_steps": {"camera on, in process": 0, "camera on": 16},
+            "wall_ms_per_sim_s": stat(400.0, 350.0, 450.0),
+            "wall_ms_per_frame": stat(13.3, 11.7, 15.0),
+            "per_step_over_physics": stat(5.0, 4.5, 5.5),
+            "costs": {
+                "camera on, in process": {
+                    "wall_ms_per_sim_s": stat(1000.0, 950.0, 1050.0),
+                    "wall_ms_per_frame": stat(33.3, 31.7, 35.0),
+                    "per_step_over_physics": stat(12.5, 11.8, 13.0),
+                },
+                "camera on": {
+                    "wall_ms_per_sim_s": stat(400.0, 350.0, 450.0),
+                    "wall_ms_per_frame": stat(13.3, 11.7, 15.0),
+                    "per_step_over_physics": stat(5.0, 4.5, 5.5),
+                },
+            },
+            "target": 5.0,
+            "images_recorded": {"camera off": [0, 0, 0], "camera on, in process": images, "camera on": images},
         },
     }
 
@@ -197,13 +230,17 @@ def test_the_camera_section_renders_renderers_flights_and_the_camera_off_note() 
     assert "| renderer | 160x120 | 320x240 | 640x480 | what ran |" in lines
     assert "| tiny | 9.0 (8.0 - 10.0) | 31.0 (30.0 - 35.0) | 120.0 (118.0 - 130.0) | TinyRenderer |" in lines
     assert "| egl | not available | - | - | not available: pybullet has no eglRenderer plugin here |" in lines
-    assert "| camera off: `--world checkerboard` | 800 (780 - 820) | 2.50 (2.40 - 2.60) |" in lines
-    assert "| camera on: `--sensors camera --world checkerboard` | 2800 (2700 - 2900) | 0.71 (0.69 - 0.74) |" in lines
-    assert "| the camera's wall cost per sim second, ms | 1000.0 (950.0 - 1050.0) |" in lines
-    assert "| the same per frame (30 frames per sim second), ms | 33.30 (31.70 - 35.00) |" in lines
-    assert "| physics step alone (one control period, 1 vehicle), us | 160.0 (150.0 - 170.0) |" in lines
-    assert "| the camera's wall cost per control step / one physics step | 12.50 (11.80 - 13.00) |" in lines
-    assert "A 30 Hz 320x240 camera costs 1000.0 wall ms per sim second, beside a physics step of 160.0 us" in text
+    assert "| camera off: `--world checkerboard` | - | - | 800 (780 - 820) | 2.50 (2.40 - 2.60) |" in lines
+    assert "| camera on, in process: `--sensors camera` | 0 | 0 | 2800 (2700 - 2900) | 0.71 (0.69 - 0.74) |" in lines
+    assert "| camera on: `--sensors camera` | 1 | 16 | 1600 (1500 - 1700) | 1.25 (1.20 - 1.30) |" in lines
+    assert "| the camera's cost, within each repeat | camera on, in process | camera on |" in lines
+    assert "| wall ms per sim second | 1000.0 (950.0 - 1050.0) | 400.0 (350.0 - 450.0) |" in lines
+    assert (
+        "| the same per frame (30 frames per sim second), ms | 33.30 (31.70 - 35.00) | 13.30 (11.70 - 15.00) |" in lines
+    )
+    assert "physics step alone (one control period, 1 vehicle): 160.0 (150.0 - 170.0) us." in lines
+    assert "| **per control step / one physics step** | 12.50 (11.80 - 13.00) | 5.00 (4.50 - 5.50) |" in lines
+    assert "A 30 Hz 320x240 camera costs 400.0 wall ms per sim second, beside a physics step of 160.0 us" in text
     assert "Images (colour and depth) in the camera-on flight's bag, per repeat: 360, 362, 360." in lines
     assert "recorded no image" not in text
     assert lines[-1].startswith("The camera-off rows are the flight of the default-layout targets")
@@ -246,11 +283,32 @@ def test_the_camera_cost_is_the_difference_per_sim_second() -> None:
         "physics_step_us": 200.0,
         cam.CAMERA_OFF: {"us_per_step": 1000.0, "real_time_factor": 2.0},
         cam.CAMERA_ON: {"us_per_step": 1500.0, "real_time_factor": 4 / 3},
+        cam.CAMERA_IN_PROCESS: {"us_per_step": 2000.0, "real_time_factor": 1.0},
     }
     cost = cam.camera_cost(run, 25.0)
     assert cost["wall_ms_per_sim_s"] == pytest.approx(250.0)
     assert cost["wall_ms_per_frame"] == pytest.approx(10.0)
     assert cost["per_step_over_physics"] == pytest.approx(2.5)
+    assert cam.camera_cost(run, 25.0, cam.CAMERA_IN_PROCESS)["per_step_over_physics"] == pytest.approx(5.0)
+
+
+def test_the_camera_target_is_the_default_flights_ratio() -> None:
+    """Issue 22's row of the Targets table, from the camera section."""
+    target = bench.camera_target(hand_made_section(images=[1]), measure)
+    assert target is not None
+    assert target["name"] == "the camera (30 Hz 320x240, one render worker, the default)"
+    assert (target["ratio"]["median"], target["limit"], target["met"]) == (5.0, 5.0, True)
+    assert target["absolute"] == "800 us / 160 us"  # 1600 - 800 us per step with it, beside the physics step
+    assert bench.camera_target(None, measure) is None
+    assert bench.camera_target({"flight": None}, measure) is None
+
+
+def test_a_frame_s_parts_are_measured_with_a_real_renderer_and_worker() -> None:
+    """No timing asserted: every part ran, and the worker it started is gone."""
+    parts = cam.frame_parts_ms(frames=1)
+    assert list(parts) == list(cam.PARTS) and all(v > 0 for v in parts.values())
+    with pytest.raises(ValueError, match="frames must be >= 1, got 0"):
+        cam.frame_parts_ms(frames=0)
 
 
 def test_the_bag_s_messages_are_counted_by_type(tmp_path: Path) -> None:

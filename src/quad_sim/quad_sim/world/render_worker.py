@@ -71,7 +71,7 @@ class ProcessRenderer:
     Start-up errors (a renderer that cannot load there) come back as SimConfigError, one line.
     """
 
-    def __init__(self, spec: WorldSpec, *, drop_hidden_plane: bool = True) -> None:
+    def __init__(self, spec: WorldSpec) -> None:
         camera = spec.sensors.camera
         if not camera.enabled:
             raise SimConfigError(f"{spec.sensors.source}: a render worker needs a camera in the sensors file")
@@ -109,7 +109,7 @@ class ProcessRenderer:
         self._in = Connection(to_parent, writable=False)
         _LIVE.add(self)
         try:
-            self._out.send((spec, path, drop_hidden_plane))
+            self._out.send((spec, path))
             kind, value = self._receive(STARTUP_TIMEOUT, "start")
         except BaseException:
             self.close()
@@ -219,7 +219,7 @@ def open_renderers(spec: WorldSpec, count: int) -> list[ProcessRenderer]:
 class _RenderWorld:
     """The worker's world and camera; ``render`` answers a job into the mapping."""
 
-    def __init__(self, spec: WorldSpec, path: str, drop_hidden_plane: bool) -> None:
+    def __init__(self, spec: WorldSpec, path: str) -> None:
         import pybullet as p
 
         from quad_sim.physics.pybullet_backend import PyBulletBackend
@@ -240,8 +240,6 @@ class _RenderWorld:
         self._backend = backend
         self._cid = backend.client_id
         self._bodies = backend.body_ids
-        if drop_hidden_plane:
-            _drop_undrawn(self._cid, backend.plane_id)
         self._camera = PyBulletCamera(self._cid, camera, renderer=spec.camera_renderer)
 
     def render(self, job: RenderJob) -> int:
@@ -261,25 +259,14 @@ class _RenderWorld:
         self._mapping.close()
 
 
-def _drop_undrawn(cid: int, body: int) -> None:
-    """Remove a body that draws nothing (every visual fully transparent): the checkerboard world's
-    collision plane, which the worker does not need for contact. TinyRenderer would still walk its
-    two screen-filling triangles for every frame; the pixels are the same without it (tested)."""
-    import pybullet as p
-
-    shapes = p.getVisualShapeData(body, physicsClientId=cid)
-    if shapes and all(shape[7][3] == 0.0 for shape in shapes):
-        p.removeBody(body, physicsClientId=cid)
-
-
 def serve(inbox: Connection, outbox: Connection) -> int:
     """The worker's loop: the world first, then one answer per job, until its pipe closes."""
     try:
-        spec, path, drop_hidden_plane = inbox.recv()
+        spec, path = inbox.recv()
     except EOFError:
         return 0
     try:
-        world = _RenderWorld(spec, path, drop_hidden_plane)
+        world = _RenderWorld(spec, path)
     except SimError as exc:
         outbox.send(("error", str(exc)))
         return 1

@@ -42,6 +42,7 @@ from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.pybullet_camera import PyBulletCamera, egl_available
 from quad_sim.sensors.sensor_config import load_sensors
+from quad_sim.world.cameras import delay_steps
 
 from . import measure
 
@@ -52,14 +53,25 @@ CAMERA_SUITE = "camera"  # config/sensors/camera.yaml: what `quadsim fly --senso
 VEHICLE_AT = (0.0, 0.0, 1.0)  # m: the paper's start
 LEVEL = (0.0, 0.0, 0.0, 1.0)  # x, y, z, w
 PHYSICS_DT = 1e-3  # s, the simulator's
+SENSOR_PERIOD_NS = 2_000_000  # fly's 500 Hz sensor step
 
-# The flights compared, both in the same world; the default layout, recorder on.
+# The flights compared, all in the same world; the default layout, recorder on. "camera on" is
+# the default flight (one render worker); the others render in process (the reference, each
+# frame on its own step) and in two workers.
 CAMERA_OFF = "camera off"
+CAMERA_IN_PROCESS = "camera on, in process"
 CAMERA_ON = "camera on"
+CAMERA_TWO_WORKERS = "camera on, 2 workers"
+_ON = ("--sensors", CAMERA_SUITE, "--world", WORLD)
 FLIGHTS: dict[str, tuple[str, ...]] = {
     CAMERA_OFF: ("--world", WORLD),
-    CAMERA_ON: ("--sensors", CAMERA_SUITE, "--world", WORLD),
+    CAMERA_IN_PROCESS: (*_ON, "--camera-workers", "0"),
+    CAMERA_ON: _ON,
+    CAMERA_TWO_WORKERS: (*_ON, "--camera-workers", "2"),
 }
+CAMERA_FLIGHTS = (CAMERA_IN_PROCESS, CAMERA_ON, CAMERA_TWO_WORKERS)
+WORKERS = {CAMERA_IN_PROCESS: 0, CAMERA_ON: 1, CAMERA_TWO_WORKERS: 2}  # render processes of each
+TARGET = 5.0  # issue 22: the default camera's cost per control step, in physics steps, at most
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"  # what the bag holds of the camera's frames (colour and depth)
 
@@ -104,6 +116,105 @@ def render_ms_per_frame(renderer: Renderer | str, width: int, height: int, *, fr
         return spent / frames * 1e3
     finally:
         p.disconnect(physicsClientId=cid)
+
+
+# Where one frame's time goes (frame_parts_ms): what each part is, in the report's words.
+PARTS: dict[str, str] = {
+    "mask": "getCameraImage with the segmentation mask (flags 0)",
+    "no_mask": "getCameraImage with ER_NO_SEGMENTATION_MASK (what the camera asks for)",
+    "no_plane": "the same with the hidden collision plane removed (the checkerboard draws the ground)",
+    "rgb": "rgba -> rgb8 (the alpha channel nobody reads dropped, one copy)",
+    "depth": "depth buffer -> metres (linear_depth)",
+    "render": "PyBulletCamera.render in process (all of the camera's part of a frame)",
+    "worker": "one frame through a render worker, begun and ended at once (its render, the copy back)",
+}
+
+
+def frame_parts_ms(*, frames: int) -> dict[str, float]:
+    """ms of each part of PARTS for the default 320x240 TinyRenderer camera, the vehicle level at 1 m:
+    the median over ``frames`` rounds, the parts interleaved within each round so that a change in the
+    machine's speed touches them alike."""
+    import numpy as np
+
+    from quad_msgs_bridge.paths import resolve
+    from quad_sim.sensors.camera import linear_depth, optical_pose, projection_matrix, view_matrix
+    from quad_sim.sensors.pybullet_camera import _LIGHT
+    from quad_sim.sensors.render_backend import BodyPose, RenderJob
+    from quad_sim.world.factory import WorldSpec
+    from quad_sim.world.render_worker import ProcessRenderer
+
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    vehicle = load_vehicle(default_vehicle())
+    optics = load_sensors(CAMERA_SUITE).camera
+    scenery = load_scenery(WORLD)
+    clients = []
+    try:
+        for drop in (False, True):
+            cid, plane = open_world(vehicle, dt=PHYSICS_DT, gui=False)
+            clients.append(cid)
+            add_scenery(cid, scenery)
+            load_vehicles(cid, vehicle, [VEHICLE_AT])
+            if drop:
+                # The checkerboard hides the collision plane (alpha 0); does TinyRenderer still pay for it?
+                p.removeBody(plane, physicsClientId=cid)
+        full, dropped = clients
+        camera = PyBulletCamera(full, optics)
+        view = view_matrix(optical_pose(VEHICLE_AT, LEVEL, optics))
+        projection = projection_matrix(optics)
+        w, h = optics.width, optics.height
+        spec = WorldSpec(
+            vehicle=vehicle,
+            positions=(VEHICLE_AT,),
+            sensors=load_sensors(CAMERA_SUITE),
+            aero=resolve("aero", "none"),
+            scenery=scenery,
+        )
+        job = RenderJob((BodyPose(VEHICLE_AT, LEVEL),), (0,))
+        with ProcessRenderer(spec) as worker:
+            image: Any = None
+
+            def grab(cid: int, flags: int) -> None:
+                nonlocal image
+                image = p.getCameraImage(
+                    w,
+                    h,
+                    viewMatrix=view,
+                    projectionMatrix=projection,
+                    renderer=p.ER_TINY_RENDERER,
+                    flags=flags,
+                    physicsClientId=cid,
+                    **_LIGHT,
+                )
+
+            def through_worker() -> None:
+                worker.begin(job)
+                worker.end()
+
+            parts: dict[str, Callable[[], object]] = {
+                "mask": lambda: grab(full, 0),
+                "no_mask": lambda: grab(full, p.ER_NO_SEGMENTATION_MASK),
+                "no_plane": lambda: grab(dropped, p.ER_NO_SEGMENTATION_MASK),
+                "rgb": lambda: np.ascontiguousarray(np.asarray(image[2], dtype=np.uint8).reshape(h, w, 4)[:, :, :3]),
+                "depth": lambda: linear_depth(
+                    np.asarray(image[3], dtype=np.float32).reshape(h, w), optics.near, optics.far
+                ),
+                "render": lambda: camera.render(VEHICLE_AT, LEVEL),
+                "worker": through_worker,
+            }
+            for part in parts.values():
+                part()  # warm-up; "rgb" and "depth" read the last grab's image
+            times: dict[str, list[float]] = {k: [] for k in parts}
+            clock = time.perf_counter
+            for _ in range(frames):
+                for name, part in parts.items():
+                    start = clock()
+                    part()
+                    times[name].append(clock() - start)
+        return {k: float(np.median(v)) * 1e3 for k, v in times.items()}
+    finally:
+        for cid in clients:
+            p.disconnect(physicsClientId=cid)
 
 
 class RendererUnavailable(Exception):
@@ -191,10 +302,13 @@ def render_repeat(
 def flight_repeat(
     *, duration: float, camera_first: bool, say: Callable[[str], None] = lambda _: None
 ) -> dict[str, Any]:
-    """The physics step alone, then the checkerboard flight without and with the camera (or the other
-    way round: alternate the order between repeats so that a drift in the machine's speed cancels)."""
+    """The physics step alone, then the checkerboard flight without and with the camera, in each of its
+    ways (or the other way round: alternate the order between repeats so that a drift in the machine's
+    speed cancels)."""
     run: dict[str, Any] = {"physics_step_us": measure.physics_step_us(vehicles=1)}
-    order = [CAMERA_ON, CAMERA_OFF] if camera_first else [CAMERA_OFF, CAMERA_ON]
+    order = list(FLIGHTS)
+    if camera_first:
+        order.reverse()
     for name in order:
         fly = measure.fly_once(FLIGHTS[name], duration=duration)
         images = None if fly.recorded is None else fly.recorded.get(IMAGE_TYPE, 0)
@@ -203,10 +317,10 @@ def flight_repeat(
     return run
 
 
-def camera_cost(run: dict[str, Any], rate: float) -> dict[str, float]:
-    """What the camera adds in one repeat: wall ms per sim second, per frame, and per control step over
-    the physics step of the same repeat."""
-    on, off = run[CAMERA_ON], run[CAMERA_OFF]
+def camera_cost(run: dict[str, Any], rate: float, flight: str = CAMERA_ON) -> dict[str, float]:
+    """What the camera adds in one repeat (``flight`` against the camera-off one): wall ms per sim
+    second, per frame, and per control step over the physics step of the same repeat."""
+    on, off = run[flight], run[CAMERA_OFF]
     per_sim_s = (1.0 / on["real_time_factor"] - 1.0 / off["real_time_factor"]) * 1e3
     return {
         "wall_ms_per_sim_s": per_sim_s,
@@ -222,6 +336,7 @@ def summarise(
     frames: int,
     duration: float | None,
     unavailable: dict[str, str],
+    part_runs: Sequence[dict[str, float]] = (),
 ) -> dict[str, Any]:
     """The report's camera section: medians (min, max) over the repeats, and each repeat's figures."""
     flown = load_sensors(CAMERA_SUITE).camera
@@ -248,21 +363,33 @@ def summarise(
         "resolutions": resolutions,
         "renderers": renderers,
         "flight": None,
-        "runs": {"render": list(render_runs), "flight": list(flight_runs)},
+        "parts_ms": {k: stat([r[k] for r in part_runs]) for k in PARTS} if part_runs else None,
+        "part_names": PARTS,
+        "runs": {"render": list(render_runs), "flight": list(flight_runs), "parts": list(part_runs)},
     }
     if flight_runs:
-        costs = [camera_cost(r, flown.rate) for r in flight_runs]
+        flown_names = [n for n in FLIGHTS if all(n in r for r in flight_runs)]
+        costs = {n: [camera_cost(r, flown.rate, n) for r in flight_runs] for n in CAMERA_FLIGHTS if n in flown_names}
         section["flight"] = {
             "duration": duration,
             "camera": {"rate": flown.rate, "width": flown.width, "height": flown.height},
             "physics_step_us": stat([r["physics_step_us"] for r in flight_runs]),
+            "flights": flown_names,
+            "workers": {n: WORKERS[n] for n in CAMERA_FLIGHTS if n in flown_names},
+            # Steps from a frame's own step to its publication, as the simulator schedules them.
+            "delay_steps": {
+                n: delay_steps(flown.rate, SENSOR_PERIOD_NS, WORKERS[n]) for n in CAMERA_FLIGHTS if n in flown_names
+            },
             **{
                 name: {f: stat([r[name][f] for r in flight_runs]) for f in ("us_per_step", "real_time_factor")}
-                for name in FLIGHTS
+                for name in flown_names
             },
-            **{f: stat([c[f] for c in costs]) for f in costs[0]},
-            # Frames the camera-on flight's bag holds per repeat (None: no bag): 0 says no frame went out.
-            "images_recorded": {name: [r[name].get("images") for r in flight_runs] for name in FLIGHTS},
+            # The default flight's cost at the top (what the target reads), every way's beside it.
+            **{f: stat([c[f] for c in costs[CAMERA_ON]]) for f in costs[CAMERA_ON][0]},
+            "costs": {n: {f: stat([c[f] for c in cs]) for f in cs[0]} for n, cs in costs.items()},
+            "target": TARGET,
+            # Frames each flight's bag holds per repeat (None: no bag): 0 says no frame went out.
+            "images_recorded": {name: [r[name].get("images") for r in flight_runs] for name in flown_names},
         }
     return section
 

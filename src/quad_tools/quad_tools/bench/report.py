@@ -268,27 +268,43 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         return [*lines, "", "The flight with the camera on: not run (--skip-graph)."]
     cam = flight["camera"]
     size = f"{cam['width']}x{cam['height']}"
-    per_frame, per_step = _fmt(flight["wall_ms_per_frame"], 2), _fmt(flight["per_step_over_physics"], 2)
+    names = flight.get("flights") or ["camera off", "camera on"]
+    workers = flight.get("workers") or {}
+    costs = flight.get("costs") or {"camera on": flight}
+    lines += _parts_table(camera)
     lines += [
         "",
         f"The paper's test in the {camera['world']} world, {flight['duration']:g} s of sim time, default layout, "
         f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera on the flight's "
-        "default renderer), one after the other in each repeat (the order alternates), with the physics step "
-        "measured alone just before them:",
+        "default renderer): in process (`--camera-workers 0`), with one render worker (the default) and "
+        "with two; a frame is published a fixed number of steps after the step it shows, and stamped with "
+        "that step. The flights go one after the other in each repeat (the order alternates), with the "
+        "physics step measured alone just before them:",
         "",
-        "| flight | us per control step | real-time factor |",
-        "|---|---|---|",
-        f"| camera off: `--world {camera['world']}` | {_fmt(flight['camera off']['us_per_step'], 0)} | "
-        f"{_fmt(flight['camera off']['real_time_factor'], 2)} |",
-        f"| camera on: `--sensors camera --world {camera['world']}` | "
-        f"{_fmt(flight['camera on']['us_per_step'], 0)} | {_fmt(flight['camera on']['real_time_factor'], 2)} |",
+        "| flight | render processes | frame published, steps after its own | us per control step | real-time factor |",
+        "|---|---|---|---|---|",
+    ]
+    delays = flight.get("delay_steps") or {}
+    for name in names:
+        shown = f"`--world {camera['world']}`" if name == "camera off" else "`--sensors camera`"
+        lines.append(
+            f"| {name}: {shown} | {workers.get(name, '-')} | {delays.get(name, '-')} | "
+            f"{_fmt(flight[name]['us_per_step'], 0)} | {_fmt(flight[name]['real_time_factor'], 2)} |"
+        )
+    cost_names = [n for n in names if n in costs]
+    lines += [
         "",
-        "| figure, within each repeat | median (min - max) |",
-        "|---|---|",
-        f"| the camera's wall cost per sim second, ms | {_fmt(flight['wall_ms_per_sim_s'], 1)} |",
-        f"| the same per frame ({cam['rate']:g} frames per sim second), ms | {per_frame} |",
-        f"| physics step alone (one control period, 1 vehicle), us | {_fmt(flight['physics_step_us'], 1)} |",
-        f"| the camera's wall cost per control step / one physics step | {per_step} |",
+        f"physics step alone (one control period, 1 vehicle): {_fmt(flight['physics_step_us'], 1)} us.",
+        "",
+        "| the camera's cost, within each repeat | " + " | ".join(cost_names) + " |",
+        "|---|" + "---|" * len(cost_names),
+        "| wall ms per sim second | " + " | ".join(_fmt(costs[n]["wall_ms_per_sim_s"], 1) for n in cost_names) + " |",
+        f"| the same per frame ({cam['rate']:g} frames per sim second), ms | "
+        + " | ".join(_fmt(costs[n]["wall_ms_per_frame"], 2) for n in cost_names)
+        + " |",
+        "| **per control step / one physics step** | "
+        + " | ".join(_fmt(costs[n]["per_step_over_physics"], 2) for n in cost_names)
+        + " |",
         "",
         f"A {cam['rate']:g} Hz {size} camera costs {_median(flight['wall_ms_per_sim_s'], 1)} wall ms per sim "
         f"second, beside a physics step of {_median(flight['physics_step_us'], 1)} us (both medians of this run).",
@@ -304,6 +320,25 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         shown = ", ".join(str(n) for n in images)
         lines += ["", f"Images (colour and depth) in the camera-on flight's bag, per repeat: {shown}."]
     return [*lines, "", CAMERA_OFF_NOTE]
+
+
+def _parts_table(camera: dict[str, Any]) -> list[str]:
+    """Where one frame's time goes: what skipping the outputs nobody reads could buy."""
+    parts = camera.get("parts_ms")
+    if not parts:
+        return []
+    names = camera.get("part_names") or {}
+    lines = [
+        "",
+        "Where one 320x240 TinyRenderer frame's time goes (`quad_tools.bench.camera.frame_parts_ms`): each part "
+        f"timed {camera['frames']} times, interleaved, median per repeat, then median (min - max) over the "
+        "repeats, ms:",
+        "",
+        "| part | ms |",
+        "|---|---|",
+    ]
+    lines += [f"| {names.get(k, k)} | {_fmt(v, 2)} |" for k, v in parts.items()]
+    return lines
 
 
 def _median(value: dict[str, float] | None, digits: int) -> str:

@@ -134,6 +134,9 @@ def main(args: argparse.Namespace) -> int:
     report["split_us"] = _splits(runs, core.Stat)
     report["targets"] = [asdict(t) | {"met": t.met} for t in targets(runs, core)]
     report["camera"] = None if args.skip_camera else _camera(args)
+    camera = camera_target(report["camera"], core)
+    if camera is not None:
+        report["targets"].append(camera)
     report["view"] = None if args.skip_graph else _view(args)
     report["readers"] = None if args.skip_graph else _readers(args)
     if not (args.skip_graph or args.skip_campaign):
@@ -170,9 +173,12 @@ def _camera(args: argparse.Namespace) -> dict[str, Any]:
     unavailable: dict[str, str] = {}
     renders: list[dict[str, Any]] = []
     flights: list[dict[str, Any]] = []
+    parts: list[dict[str, float]] = []
     for i in range(args.repeats):
         _say(f"camera repeat {i + 1}/{args.repeats}")
         renders.append(cam.render_repeat(frames=args.camera_frames, unavailable=unavailable, say=_say))
+        parts.append(cam.frame_parts_ms(frames=args.camera_frames))
+        _say("  camera: a frame's parts: " + ", ".join(f"{k} {v:.2f} ms" for k, v in parts[-1].items()))
         if not args.skip_graph:
             flights.append(cam.flight_repeat(duration=args.duration, camera_first=i % 2 == 1, say=_say))
     return cam.summarise(
@@ -181,7 +187,29 @@ def _camera(args: argparse.Namespace) -> dict[str, Any]:
         frames=args.camera_frames,
         duration=args.duration if flights else None,
         unavailable=unavailable,
+        part_runs=parts,
     )
+
+
+def camera_target(camera: dict[str, Any] | None, core: Any) -> dict[str, Any] | None:
+    """Issue 22's target from the camera section: the default camera's cost per control step, in physics
+    steps of the same repeat; None when the flights were not flown."""
+    flight = (camera or {}).get("flight")
+    if not flight:
+        return None
+    ratio = flight["per_step_over_physics"]
+    cost = flight["camera on"]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
+    target = core.Target(
+        f"the camera ({flight['camera']['rate']:g} Hz {flight['camera']['width']}x{flight['camera']['height']}, "
+        "one render worker, the default)",
+        core.Stat(**ratio),
+        flight["target"],
+        "the camera's wall time per control step (flight with it minus without) / one physics step",
+        f"{cost:.0f} us / {flight['physics_step_us']['median']:.0f} us",
+        "the render itself (TinyRenderer's CPU time a frame, the camera section) is the floor; a worker "
+        "hides it only as far as a free core allows",
+    )
+    return asdict(target) | {"met": target.met}
 
 
 def _physics_rates(args: argparse.Namespace, core: Any) -> dict[str, Any]:
