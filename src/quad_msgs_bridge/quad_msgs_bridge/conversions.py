@@ -471,7 +471,9 @@ def image_msg(*, stamp_ns: int, pixels: np.ndarray, encoding: str, frame_id: str
     msg.encoding = encoding
     msg.is_bigendian = 0
     msg.step = int(shape[1]) * channels * dtype.itemsize
-    msg.data = np.ascontiguousarray(pixels).tobytes()  # bytes: rosidl copies them into its array at once
+    # The array rosidl would make of bytes anyway; handed over as one, its setter skips the check
+    # of every element (in __debug__, always on here): 0.2 ms of a 320x240 rgb8 frame.
+    msg.data = array.array("B", np.ascontiguousarray(pixels).tobytes())
     return msg
 
 
