@@ -136,16 +136,37 @@ def test_several_vehicles_each_get_their_own_view_and_one_without_a_camera_none(
     assert [(i, stamp) for _, i, stamp in out] == [(i, t) for t in frame_ticks(50) for i in (0, 2)]
 
 
-def test_a_delay_too_short_for_the_workers_is_caught_not_a_frame_lost() -> None:
+def test_a_renderer_needed_before_its_frames_step_hands_it_over_early_and_the_step_stays() -> None:
+    """A frame every step, one renderer, a delay of 2: frame k + 1 is due before frame k's step."""
+    log: list[tuple[str, int, int]] = []
     clock = [0]
     pipeline = CameraPipeline(
         [CameraSensor(FakeCamera(rate=500.0), TICK_NS)],
-        [Recording([], 0, clock)],
-        delay_steps=2,  # a frame every step, one worker: frame k + 1 is due before frame k is out
+        [Recording(log, 0, clock)],
+        delay_steps=2,
         sensor_period_ns=TICK_NS,
     )
-    with pytest.raises(RenderError, match="begun twice"):
-        fly(pipeline, 5, clock)
+    out = fly(pipeline, 10, clock)
+    assert [(pub, stamp) for pub, _, stamp in out] == [(min(t + 2, 10), t) for t in range(11)]
+    ends = [t for kind, _, t in log if kind == "end"]
+    assert ends[:3] == [1, 2, 3]  # each collected when the renderer was needed again, a step after it began
+
+
+def test_a_run_whose_first_frame_is_late_keeps_every_frames_delay() -> None:
+    """The schedule lets frame 0 go out on step 1 when step 0 was never sampled; with two workers the
+    third frame's worker is then still busy at its step (33 steps after frame 0's 1): no error, same delay."""
+    log: list[tuple[str, int, int]] = []
+    clock = [0]
+    d = delay_steps(30.0, TICK_NS, 2)
+    renderers = [Recording(log, w, clock) for w in range(2)]
+    pipeline = CameraPipeline([CameraSensor(FakeCamera(), TICK_NS)], renderers, delay_steps=d, sensor_period_ns=TICK_NS)
+    out = []
+    for tick in range(1, 201):
+        clock[0] = tick
+        out += [(tick, f.stamp_ns // TICK_NS) for _, f in pipeline.step(tick * TICK_NS, [state(tick / 1000)])]
+    stamps = [max(t, 1) for t in frame_ticks(200)]
+    assert [stamp for _, stamp in out] == [t for t in stamps if t + d <= 200]
+    assert all(pub == stamp + d for pub, stamp in out)
 
 
 def test_the_pipeline_refuses_what_it_cannot_schedule() -> None:

@@ -11,7 +11,9 @@ publishing step the simulator waits for the renderer if it is not done.
   frame's step and the delay is 0, as the camera always did: the reference.
 - W workers: frames go to them in turn, and the delay is the fewest steps between a frame and
   the W-th after it (16 at 30 Hz on the 2 ms step with one worker), so each worker holds at
-  most one frame and renders it while the simulator steps the physics.
+  most one frame and renders it while the simulator steps the physics. (Should a worker be
+  needed again before its frame's step, as when a run's first frame is not on step 0, that
+  frame is collected early and still published on its step.)
 
 The end of a run publishes the frames still in flight (``drain``), at its last step.
 """
@@ -28,7 +30,7 @@ import numpy as np
 
 from quad_sim.errors import SimConfigError
 from quad_sim.sensors.camera_sensor import CameraFrame, CameraSensor
-from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderJob, ViewRenderer
+from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderJob, View, ViewRenderer
 from quad_sim.state import RigidBodyState
 
 from .factory import BuiltWorld, WorldSpec
@@ -36,12 +38,13 @@ from .factory import BuiltWorld, WorldSpec
 MAX_WORKERS = 8
 
 
-@dataclass(frozen=True)
+@dataclass
 class _InFlight:
     publish_tick: int
     stamp_ns: int
     cameras: tuple[int, ...]
     renderer: ViewRenderer
+    views: list[View] | None = None  # collected before its step when its renderer was needed again
 
 
 def check_workers(value: object) -> int:
@@ -107,6 +110,13 @@ class CameraPipeline:
             bodies = tuple(BodyPose(_vec3(s.position), _quat(s.orientation)) for s in states)
             renderer = self._renderers[self._jobs % len(self._renderers)]
             self._jobs += 1
+            if renderer.busy:
+                # A frame that went out on a later step than its schedule's (a run that did not
+                # start at step 0) leaves less than the delay to the next one of this renderer:
+                # take its views now, and still publish them at their own step.
+                for job in self._in_flight:
+                    if job.renderer is renderer and job.views is None:
+                        job.views = renderer.end()
             renderer.begin(RenderJob(bodies, due))
             self._in_flight.append(_InFlight(tick + self._delay, stamp_ns, due, renderer))
             out += self._publish_until(tick)  # a delay of 0: out on its own step
@@ -120,7 +130,7 @@ class CameraPipeline:
         out: list[tuple[int, CameraFrame]] = []
         while self._in_flight and (tick is None or self._in_flight[0].publish_tick <= tick):
             job = self._in_flight.popleft()
-            views = job.renderer.end()
+            views = job.views if job.views is not None else job.renderer.end()
             out += [(i, CameraFrame(job.stamp_ns, v.rgb, v.depth)) for i, v in zip(job.cameras, views, strict=True)]
         return out
 

@@ -102,6 +102,7 @@ class ProcessRenderer:
             for end in (to_child, from_parent, to_parent, from_child):
                 os.close(end)
             Path(path).unlink(missing_ok=True)
+            self._mapping.close()
             raise
         os.close(to_child)
         os.close(from_child)
