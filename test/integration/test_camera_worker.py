@@ -123,3 +123,45 @@ def test_a_render_worker_that_dies_ends_the_flight_with_one_line(tmp_path: Path)
     assert f"camera render worker (pid {pid}) has gone" in err, err
     assert "Traceback" not in err
     assert workers_of(mark) == []
+
+
+def test_camera_flights_in_one_process_leave_no_worker_thread_or_descriptor(tmp_path: Path) -> None:
+    """A campaign worker flies many flights in one process (test_soak.py, without a camera): with the
+    camera each flight starts a render worker, and destroy_node must stop it before the next."""
+    from quad_tools.bench.soak import sample
+    from quad_tools.campaign.flights import fly_point
+    from quad_tools.campaign.spec import Sweep
+
+    sweep = Sweep(
+        scenario="paper", duration=0.1, fly={"sensors": "camera", "world": "checkerboard"}, grid={}, seeds=[0, 1, 2, 3]
+    )
+    domain = os.environ.get("ROS_DOMAIN_ID")
+    samples = []
+    try:
+        for point in sweep.points():
+            row = fly_point(sweep, point, tmp_path)
+            assert row.get("status") == "ok", row
+            assert [pid for pid in _children() if WORKER.encode() in Path(f"/proc/{pid}/cmdline").read_bytes()] == []
+            samples.append(sample())
+    finally:
+        if domain is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = domain
+    assert len({s.threads for s in samples[1:]}) == 1, samples
+    assert len({s.fds for s in samples[1:]}) == 1, samples
+
+
+def _children() -> list[int]:
+    me = str(os.getpid())
+    out = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[1] == me and fields[0] != "Z":
+            out.append(int(entry.name))
+    return out
