@@ -7,6 +7,7 @@ the same frames, and the worker must be gone after a normal end, Ctrl-C, and its
 
 from __future__ import annotations
 
+import hashlib
 import os
 import signal
 import subprocess
@@ -16,6 +17,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from bagsupport import topic_digests
 from rosbags.highlevel import AnyReader
 from rosharness import fresh_domain
 
@@ -78,10 +80,37 @@ def images(bag: Path) -> dict[tuple[str, int], bytes]:
     return out
 
 
-def test_the_worker_flies_the_reference_frames_and_is_gone_after_the_end(tmp_path: Path) -> None:
+def log(bag: Path) -> list[tuple[str, int, str]]:
+    """Every message in the bag's order: topic, log time (the sim time it was published at), a digest.
+
+    As bagsupport.topic_digests does, a message equal to the one before it on its topic (a re-send
+    of step 0 while discovery completes, as many as the wall clock made) is left out."""
+    out, last = [], {}
+    with AnyReader([bag]) as reader:
+        for c, t, raw in reader.messages():
+            if last.get(c.topic) == raw:
+                continue
+            last[c.topic] = raw
+            out.append((c.topic, t, hashlib.sha256(raw).hexdigest()))
+    return out
+
+
+def publication_delays_ms(bag: Path) -> dict[int, float]:
+    """Per colour frame: its stamp (ns) -> how much later (ms of sim time) the bag logged it."""
+    out = {}
+    with AnyReader([bag]) as reader:
+        wanted = [c for c in reader.connections if c.topic == "/camera/image_raw"]
+        for conn, t, raw in reader.messages(connections=wanted):
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            out[stamp] = (t - stamp) / 1e6
+    return out
+
+
+def test_the_worker_flies_the_reference_frames_a_fixed_delay_later_and_is_gone_after_the_end(tmp_path: Path) -> None:
     mark = uuid.uuid4().hex
     runs = {}
-    for name, extra in (("reference", ("--camera-workers", "0")), ("worker", ())):
+    for name, extra in (("reference", ("--camera-workers", "0")), ("worker", ()), ("again", ())):
         proc = start(tmp_path / name, mark, "--duration", "0.5", *extra)
         try:
             _, err = proc.communicate(timeout=600)
@@ -91,6 +120,15 @@ def test_the_worker_flies_the_reference_frames_and_is_gone_after_the_end(tmp_pat
         runs[name] = images(tmp_path / name / "bag")
     assert len(runs["reference"]) == 2 * 16  # colour and depth, 30 Hz on [0, 0.5] s
     assert runs["worker"] == runs["reference"]  # the same frames, stamped the same
+    # Published on their own step in process; 16 steps (32 ms) later with the worker, but for the
+    # frame still in flight at the end (stamped 500 ms, the last step), which goes out then.
+    assert set(publication_delays_ms(tmp_path / "reference" / "bag").values()) == {0.0}
+    delays = publication_delays_ms(tmp_path / "worker" / "bag")
+    assert len(delays) == 16 and delays.pop(500_000_000) == 0.0
+    assert set(delays.values()) == {32.0}
+    # The whole flight, every topic in the bag's order, is the same on a second run.
+    assert log(tmp_path / "worker" / "bag") == log(tmp_path / "again" / "bag")
+    assert topic_digests(tmp_path / "worker" / "bag") == topic_digests(tmp_path / "again" / "bag")
     assert workers_of(mark) == []
 
 
