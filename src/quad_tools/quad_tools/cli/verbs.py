@@ -12,7 +12,8 @@ import argparse
 from dataclasses import dataclass
 from types import ModuleType
 
-from . import bench, bridge, fly, plot, render, run, sweep, tune, validate
+from . import bench, bridge, export, fly, plot, render, run, sweep, tune, validate
+from . import eval as eval_verb
 from . import view as view_verb
 from .bag import info as bag_info
 from .bag import play as bag_play
@@ -85,6 +86,8 @@ VERBS: tuple[Verb, ...] = (
     _leaf("render", render.HELP, render),
     _leaf("view", view_verb.HELP, view_verb),
     _leaf("bridge", bridge.HELP, bridge),
+    _leaf("export", export.HELP, export),
+    _leaf("eval", eval_verb.HELP, eval_verb),
 )
 
 
