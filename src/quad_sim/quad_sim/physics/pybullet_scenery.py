@@ -4,7 +4,10 @@ The simulator's collision plane at z = 0 stays what it is (pybullet_backend.open
 checkerboard is a visual-only body lying on it, so nothing about contact changes. Each object
 is a static body (mass 0) with a collision shape and a visual shape of the same geometry.
 Textures and meshes are generated here (numpy, PNG and OBJ written by hand: no image library
-needed) into a temporary directory that lives only while PyBullet reads them.
+needed) into a temporary directory that lives only while PyBullet reads them. A fiducial tag's
+marker comes from OpenCV's own 36h11 dictionary (cv2.aruco.generateImageMarker), the one its
+detector decodes, so the bits cannot drift from what a detector expects; it is made again for
+each world (a few hundred microseconds), which needs no cache to go stale.
 """
 
 from __future__ import annotations
@@ -18,7 +21,21 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from .scenery import Box, CheckerboardGround, Colour, LandingPad, Pole, SceneObject, Scenery
+from quad_msgs_bridge.rotations import euler_to_quaternion
+
+from .scenery import (
+    TAG_CELLS,
+    TAG_PRINTED_CELLS,
+    TAG_THICKNESS,
+    Box,
+    CheckerboardGround,
+    Colour,
+    LandingPad,
+    Pole,
+    SceneObject,
+    Scenery,
+    Tag,
+)
 
 # The landing pad's pattern, as seen from above with the pad's x axis to the right and its y
 # axis up: 1 is black. A white quiet zone, a black border and 4 x 4 cells inside, like an
@@ -41,6 +58,9 @@ PAD_PATTERN = np.array(
 # so edges stay sharp at any count; EGL filters linearly, and more texels keep its edges thin.
 _SQUARE_TEXELS = 32
 _CELL_TEXELS = 16
+# Texels per tag cell: 12 give a 120-texel texture, above the pixels a 320x240 camera gives a
+# tag at any distance the detector can read (a 0.5 m tag fills 120 of them at 0.4 m).
+TAG_CELL_TEXELS = 12
 
 
 def add_scenery(cid: int, scenery: Scenery) -> list[int]:
@@ -93,6 +113,18 @@ def checker_tile(ground: CheckerboardGround) -> np.ndarray:
 def pad_texture() -> np.ndarray:
     cells = np.where(PAD_PATTERN[:, :, None] == 1, 0, 255).astype(np.uint8)
     return np.repeat(np.repeat(np.repeat(cells, 3, axis=2), _CELL_TEXELS, axis=0), _CELL_TEXELS, axis=1)
+
+
+def tag_texture(tag_id: int) -> np.ndarray:
+    """The printed tag as (H, W, 3) uint8 RGB, row 0 at the marker's top: OpenCV's 36h11 marker
+    ``tag_id`` with its one-cell black border, in a one-cell white quiet zone."""
+    import cv2  # here: only a world with tags needs OpenCV
+
+    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+    marker = cv2.aruco.generateImageMarker(dictionary, tag_id, TAG_CELLS * TAG_CELL_TEXELS, borderBits=1)
+    margin = (TAG_PRINTED_CELLS - TAG_CELLS) // 2 * TAG_CELL_TEXELS
+    grey = np.pad(marker, margin, constant_values=255)
+    return np.repeat(grey[:, :, None], 3, axis=2)
 
 
 def _checkerboard(cid: int, ground: CheckerboardGround, folder: Path) -> int:
@@ -151,6 +183,8 @@ def _object(cid: int, obj: SceneObject, folder: Path, index: int) -> int:
             p.GEOM_CYLINDER, radius=obj.radius, length=obj.height, rgbaColor=[*obj.colour, 1.0], physicsClientId=cid
         )
         centre, yaw = z + 0.5 * obj.height, 0.0
+    elif isinstance(obj, Tag):
+        return _tag(cid, obj, folder, index)
     elif isinstance(obj, LandingPad):
         half = [0.5 * obj.size, 0.5 * obj.size, 0.5 * obj.thickness]
         collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
@@ -158,7 +192,7 @@ def _object(cid: int, obj: SceneObject, folder: Path, index: int) -> int:
         mesh.write_text(_pad_mesh(*half), encoding="utf-8")
         visual = p.createVisualShape(p.GEOM_MESH, fileName=str(mesh), rgbaColor=[1, 1, 1, 1], physicsClientId=cid)
         centre, yaw = z + half[2], obj.yaw
-    else:  # pragma: no cover - the loader builds only the three
+    else:  # pragma: no cover - the loader builds only the four
         raise TypeError(f"not a scenery object: {obj!r}")
     body = p.createMultiBody(
         baseMass=0.0,
@@ -177,15 +211,20 @@ def _object(cid: int, obj: SceneObject, folder: Path, index: int) -> int:
 
 def _pad_mesh(hx: float, hy: float, hz: float) -> str:
     """A box mesh (OBJ) whose top face carries the whole pattern; the other faces show its white margin."""
-    margin = 0.5 / PAD_PATTERN.shape[0]  # the middle of the quiet zone's corner cell
+    return _box_mesh(hx, hy, -hz, hz, 0.5 / PAD_PATTERN.shape[0])  # the middle of the quiet zone's corner cell
+
+
+def _box_mesh(hx: float, hy: float, bottom: float, top: float, margin: float) -> str:
+    """A box mesh (OBJ) from z = bottom to top whose top face carries a whole texture, (u, v) =
+    (0, 0) at (-hx, -hy) and (1, 1) at (hx, hy); the other faces show the texel at (margin, margin)."""
     # Per face: its outward normal and its four corners, counter-clockwise seen from outside.
     faces = [
-        ((0, 0, 1), [(-hx, -hy, hz), (hx, -hy, hz), (hx, hy, hz), (-hx, hy, hz)]),
-        ((0, 0, -1), [(-hx, hy, -hz), (hx, hy, -hz), (hx, -hy, -hz), (-hx, -hy, -hz)]),
-        ((1, 0, 0), [(hx, -hy, -hz), (hx, hy, -hz), (hx, hy, hz), (hx, -hy, hz)]),
-        ((-1, 0, 0), [(-hx, hy, -hz), (-hx, -hy, -hz), (-hx, -hy, hz), (-hx, hy, hz)]),
-        ((0, 1, 0), [(hx, hy, -hz), (-hx, hy, -hz), (-hx, hy, hz), (hx, hy, hz)]),
-        ((0, -1, 0), [(-hx, -hy, -hz), (hx, -hy, -hz), (hx, -hy, hz), (-hx, -hy, hz)]),
+        ((0, 0, 1), [(-hx, -hy, top), (hx, -hy, top), (hx, hy, top), (-hx, hy, top)]),
+        ((0, 0, -1), [(-hx, hy, bottom), (hx, hy, bottom), (hx, -hy, bottom), (-hx, -hy, bottom)]),
+        ((1, 0, 0), [(hx, -hy, bottom), (hx, hy, bottom), (hx, hy, top), (hx, -hy, top)]),
+        ((-1, 0, 0), [(-hx, hy, bottom), (-hx, -hy, bottom), (-hx, -hy, top), (-hx, hy, top)]),
+        ((0, 1, 0), [(hx, hy, bottom), (-hx, hy, bottom), (-hx, hy, top), (hx, hy, top)]),
+        ((0, -1, 0), [(-hx, -hy, bottom), (hx, -hy, bottom), (hx, -hy, top), (-hx, -hy, top)]),
     ]
     top_uv = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
     lines = ["vt " + " ".join(f"{c!r}" for c in uv) for uv in [*top_uv, (margin, margin)]]
@@ -197,3 +236,28 @@ def _pad_mesh(hx: float, hy: float, hz: float) -> str:
         corner = [f"{v0 + i}/{uvs[i]}/{n}" for i in range(4)]
         lines += [f"f {corner[0]} {corner[1]} {corner[2]}", f"f {corner[0]} {corner[2]} {corner[3]}"]
     return "\n".join(lines) + "\n"
+
+
+def _tag(cid: int, tag: Tag, folder: Path, index: int) -> int:
+    """A visual-only plate: its printed face at z = 0 of the tag frame, TAG_THICKNESS behind it."""
+    h = tag.printed_half_side
+    mesh = folder / f"tag{index}.obj"
+    mesh.write_text(_tag_mesh(h), encoding="utf-8")
+    png = folder / f"tag{index}.png"
+    write_png(png, tag_texture(tag.id))
+    visual = p.createVisualShape(p.GEOM_MESH, fileName=str(mesh), rgbaColor=[1, 1, 1, 1], physicsClientId=cid)
+    body = p.createMultiBody(
+        baseMass=0.0,
+        baseVisualShapeIndex=visual,
+        basePosition=list(tag.position),
+        baseOrientation=list(euler_to_quaternion(*tag.rpy)),
+        physicsClientId=cid,
+    )
+    _texture(cid, body, png)
+    return int(body)
+
+
+def _tag_mesh(h: float) -> str:
+    """The plate: its face at z = 0 carries the texture as printed (the PNG's row 0 at +y, as on
+    the pad's top face; test_scenery reads both back through the camera), TAG_THICKNESS behind it."""
+    return _box_mesh(h, h, -TAG_THICKNESS, 0.0, 0.5 / TAG_PRINTED_CELLS)  # the middle of a quiet-zone cell
