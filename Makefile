@@ -4,7 +4,7 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-PKGS   := src/quad_msgs_bridge src/quad_sim src/quad_controller src/quad_tools
+PKGS   := src/quad_msgs_bridge src/quad_sim src/quad_controller src/quad_tools src/quad_estimators
 VENV_STAMP := $(VENV)/.installed
 WS_STAMP   := ros_ws/install/.built
 TF2_MSGS   := src/tf2_msgs

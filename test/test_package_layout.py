@@ -14,13 +14,16 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-PACKAGES = ("quad_msgs_bridge", "quad_controller", "quad_sim", "quad_tools")
+PACKAGES = ("quad_msgs_bridge", "quad_controller", "quad_sim", "quad_tools", "quad_estimators")
 # Which of our packages each may import (besides itself).
 ALLOWED = {
     "quad_msgs_bridge": set(),
     "quad_controller": {"quad_msgs_bridge"},
     "quad_sim": {"quad_msgs_bridge"},
-    "quad_tools": {"quad_msgs_bridge", "quad_controller", "quad_sim"},
+    "quad_tools": {"quad_msgs_bridge", "quad_controller", "quad_sim", "quad_estimators"},
+    # The estimators read the world file's tags and the camera's frames from the simulator's
+    # records (scenery, camera), and render offline with it for their measurements.
+    "quad_estimators": {"quad_msgs_bridge", "quad_sim"},
 }
 # The rooms of the simulator, lowest first: a module imports from its own room or lower ones.
 SIM_ROOMS = {"": 0, "physics": 1, "sensors": 2, "world": 3, "node": 4}
@@ -41,6 +44,8 @@ ROS_FREE = (
     "quad_controller.inputs",
     "quad_controller.scenario",
     "quad_msgs_bridge.rotations",
+    "quad_estimators.fiducial",
+    "quad_estimators.fiducial_bench",
 )
 
 
