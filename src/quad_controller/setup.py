@@ -26,6 +26,7 @@ setup(
             "setpoint_node = quad_controller.setpoint_node:main",
             "position_node = quad_controller.position_node:main",
             "trajectory_node = quad_controller.trajectory_node:main",
+            "fusion_node = quad_controller.fusion_node:main",
         ]
     },
 )

@@ -35,6 +35,7 @@ EXPECTED = {
     "camera/image_raw": Image,
     "camera/depth/image_raw": Image,
     "camera/camera_info": CameraInfo,
+    "estimate/odom": Odometry,
 }
 
 

@@ -157,6 +157,15 @@ CAMERA_INFO = Topic(
     CAMERA_PUBLISHED,
 )
 
+# An estimator's answer to a frame, and the fused state the position loop can close on
+# (fly --position-source). An estimate with pose.covariance[0] < 0 says "no fix for this frame".
+ESTIMATE_ODOM = Topic(
+    "estimate/odom",
+    Odometry,
+    RELIABLE,
+    "fusion_node: IMU-predicted position and velocity corrected by a vision estimate; every step",
+)
+
 # The kinds of event the simulator publishes on EVENTS (DiagnosticStatus.name).
 EVENT_CRASH = "crash"
 EVENT_FLIP = "flip"
@@ -182,4 +191,5 @@ ALL_TOPICS = (
     CAMERA_IMAGE,
     CAMERA_DEPTH_IMAGE,
     CAMERA_INFO,
+    ESTIMATE_ODOM,
 )
