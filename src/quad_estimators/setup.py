@@ -14,11 +14,12 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
-    description="Baseline pose estimators for the localisation bench: AprilTag fiducials (OpenCV) as ROS 2 nodes",
+    description="Baseline pose estimators for the localisation bench: AprilTag fiducials (OpenCV), motion capture",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "fiducial_node = quad_estimators.fiducial_node:main",
+            "mocap_node = quad_estimators.mocap_node:main",
         ]
     },
 )

@@ -29,6 +29,7 @@ class NodeSpec:
     parameters: Mapping[str, object] = field(default_factory=dict)
     node_class: str = ""  # the Node subclass in module, for running it in-process (fly --composed)
     namespace: str = ""  # e.g. quad1 for a vehicle's own nodes; its topics resolve under it
+    remappings: tuple[tuple[str, str], ...] = ()  # topic remapping rules (from, to), as ros2 run -r takes them
 
     @property
     def key(self) -> str:
@@ -38,7 +39,10 @@ class NodeSpec:
     def remaps(self) -> list[str]:
         """The --ros-args remapping rules that name the node and place it in its namespace."""
         rules = ["-r", f"__node:={self.name}"]
-        return rules + (["-r", f"__ns:=/{self.namespace}"] if self.namespace else [])
+        rules += ["-r", f"__ns:=/{self.namespace}"] if self.namespace else []
+        for source, target in self.remappings:
+            rules += ["-r", f"{source}:={target}"]
+        return rules
 
 
 def ros_value(value: object) -> str:

@@ -17,14 +17,35 @@ from quad_controller.mission import check_feasible, load_mission
 from quad_controller.position_gains import load_position_gains
 from quad_controller.scenario import Scenario, load_scenario
 from quad_controller.trajectory_spec import waypoint_file_path
+from quad_msgs_bridge import contract
 from quad_msgs_bridge.paths import default_vehicle, resolve
 from quad_msgs_bridge.vehicle import load_vehicle
+from quad_sim.physics.scenery import load_scenery
+from quad_sim.sensors.sensor_config import load_sensors
 from quad_tools.errors import CliError
 
 from .graph import NodeSpec
 
 Vec3 = tuple[float, float, float]
 COMPENSATIONS = ("none", "odom")
+GROUND_TRUTH = "odom"
+MOCAP_RATE = 30.0  # Hz, mocap_node's default
+
+
+@dataclass(frozen=True)
+class PositionSource:
+    """An estimate the loop closes on instead of ground truth (``--position-source``)."""
+
+    topic: str  # relative to the vehicle's namespace
+    rate: float  # Hz: the estimate's schedule (its camera's, or mocap's); 0 = not waited for
+    estimator: tuple[str, str, str] | None  # (node, module, class) of a bundled estimator fly starts, or None
+
+
+# Bundled estimators: the names --position-source takes for them, and their topics.
+ESTIMATORS = {
+    "mocap": ("mocap/pose", ("mocap_node", "quad_estimators.mocap_node", "MocapNode")),
+    "fiducial": ("fiducial/pose", ("fiducial_node", "quad_estimators.fiducial_node", "FiducialNode")),
+}
 
 
 @dataclass(frozen=True)
@@ -38,6 +59,7 @@ class Mission:
     starts: tuple[Vec3, ...] | None  # per vehicle, when each flies its own file
     position_gains: Path
     compensation: str  # the filter's acceleration compensation
+    position_source: PositionSource | None = None  # None: ground truth (odom)
 
     @property
     def per_vehicle_files(self) -> bool:
@@ -69,6 +91,15 @@ def add_arguments(parser: argparse.ArgumentParser, number: Callable[[str], float
         help="position gains file of the form of config/controller/position.yaml (default: that file)",
     )
     parser.add_argument(
+        "--position-source",
+        default=GROUND_TRUTH,
+        metavar="SOURCE",
+        help="what the position and altitude loops close on: odom (ground truth, the default), mocap (motion "
+        "capture, noisy truth at 30 Hz), fiducial (AprilTags in the camera: --sensors camera --world fiducials), "
+        "or the topic of your own estimator (PoseWithCovarianceStamped on the camera's frames); through fusion_node "
+        "with the IMU, and in lockstep each frame's estimate is waited for",
+    )
+    parser.add_argument(
         "--filter-compensation",
         choices=COMPENSATIONS,
         default=None,
@@ -92,6 +123,11 @@ def mission_from_args(args: argparse.Namespace) -> Mission | None:
         if not first.is_mission:
             if args.position_gains:
                 raise CliError(f"--position-gains: {first.name!r} flies setpoints, not a trajectory")
+            if str(args.position_source).strip("/") != GROUND_TRUTH:
+                raise CliError(
+                    f"--position-source: {first.name!r} flies setpoints, so no position loop closes on it "
+                    "(fly a trajectory scenario such as hold, or --waypoints)"
+                )
             return None
         missions = [first]
     vehicle = load_vehicle(args.params_file or default_vehicle())
@@ -108,8 +144,43 @@ def mission_from_args(args: argparse.Namespace) -> Mission | None:
         smooth_speed=args.smooth,
         starts=tuple(m.initial_position for m in missions) if len(missions) > 1 else None,
         position_gains=gains_path.resolve(),
-        compensation=args.filter_compensation or "odom",
+        compensation=_compensation(args),
+        position_source=position_source(args),
     )
+
+
+def _compensation(args: argparse.Namespace) -> str:
+    if args.position_source == GROUND_TRUTH:
+        return str(args.filter_compensation or "odom")
+    if args.filter_compensation == "odom":
+        raise CliError(
+            "--filter-compensation odom takes the acceleration from odom, the ground truth, which "
+            "--position-source replaces: use none"
+        )
+    return "none"
+
+
+def position_source(args: argparse.Namespace) -> PositionSource | None:
+    """The estimate of --position-source, checked against the sensors and the world; None for odom."""
+    name = str(args.position_source).strip("/")
+    if name == GROUND_TRUTH:
+        return None
+    camera = load_sensors(resolve("sensors", args.sensors)).camera
+    bundled = next((k for k, (topic, _) in ESTIMATORS.items() if name in (k, topic)), None)
+    if bundled == "mocap":
+        return PositionSource(ESTIMATORS["mocap"][0], MOCAP_RATE, ESTIMATORS["mocap"][1])
+    if not camera.enabled:
+        raise CliError(
+            f"--position-source {name}: a vision estimate needs a camera, and the sensor suite {args.sensors!r} "
+            "has none (use --sensors camera)"
+        )
+    if bundled == "fiducial":
+        if not load_scenery(resolve("worlds", args.world)).tags:
+            raise CliError(
+                f"--position-source fiducial: the world {args.world!r} has no AprilTags (use --world fiducials)"
+            )
+        return PositionSource(ESTIMATORS["fiducial"][0], camera.rate, ESTIMATORS["fiducial"][1])
+    return PositionSource(name, camera.rate, None)
 
 
 def vehicle_nodes(
@@ -122,8 +193,12 @@ def vehicle_nodes(
     pid: dict[str, object],
     lockstep: bool,
     params_file: str,
+    world: str = "empty",
+    sensors: str = "ideal",
+    seed: int = 0,
 ) -> list[NodeSpec]:
-    """The nodes of vehicle ``index``: filter, pid, position loop and reference."""
+    """The nodes of vehicle ``index``: filter, pid, position loop and reference (and, closed on an
+    estimate, fusion_node and the estimator)."""
     reference: dict[str, object] = {**common, "position_gains_file": str(mission.position_gains)}
     if mission.waypoint_files:
         reference["waypoints"] = str(mission.waypoint_files[index if mission.per_vehicle_files else 0])
@@ -141,15 +216,53 @@ def vehicle_nodes(
     if params_file:
         reference["params_file"] = position["params_file"] = params_file
     filt = {**common, "acceleration_compensation": mission.compensation}
-    return [
+    source = mission.position_source
+    if source is None:
+        return [
+            NodeSpec("filter_node", "quad_controller.filter_node", filt, "FilterNode", namespace),
+            NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode", namespace),
+            NodeSpec("position_node", "quad_controller.position_node", position, "PositionNode", namespace),
+            NodeSpec("trajectory_node", "quad_controller.trajectory_node", reference, "TrajectoryNode", namespace),
+        ]
+    # Closed on an estimate: fusion_node turns it and the IMU into estimate/odom at every step,
+    # and the position loop and pid_node's altitude loop read that instead of the ground truth.
+    fused = contract.ESTIMATE_ODOM.name
+    position |= {"state_topic": fused, "state_type": "odometry"}
+    start = mission.starts[index] if mission.starts is not None else mission.scenario.initial_position
+    if mission.starts is None:  # the simulator places vehicle i at its formation offset, on the same height
+        start = (start[0] + offset[0], start[1] + offset[1], start[2])
+    fusion: dict[str, object] = {
+        **common,
+        "estimate_topic": source.topic,
+        "camera_rate": source.rate,
+        "wait_for_estimate": lockstep,
+        "initial_position": [float(v) for v in start],
+    }
+    if params_file:
+        fusion["params_file"] = params_file
+    specs = [
         NodeSpec("filter_node", "quad_controller.filter_node", filt, "FilterNode", namespace),
-        NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode", namespace),
+        NodeSpec("fusion_node", "quad_controller.fusion_node", fusion, "FusionNode", namespace),
+        NodeSpec("pid_node", "quad_controller.pid_node", pid, "PidNode", namespace, ((contract.ODOM.name, fused),)),
         NodeSpec("position_node", "quad_controller.position_node", position, "PositionNode", namespace),
         NodeSpec("trajectory_node", "quad_controller.trajectory_node", reference, "TrajectoryNode", namespace),
     ]
+    if source.estimator is not None:
+        name, module, cls = source.estimator
+        own: dict[str, object] = (
+            {"rate": source.rate, "seed": seed + index}
+            if name == "mocap_node"
+            else {"world": world, "sensors": sensors}
+        )
+        specs.append(NodeSpec(name, module, {**common, **own}, cls, namespace))
+    return specs
 
 
 def odom_readers(mission: Mission | None, *, record: bool) -> int:
     """How many readers of each vehicle's odom the simulator waits for before step 0."""
-    chain = 1 if mission is None else 2 + (mission.compensation == "odom")  # pid (+ position, + filter)
+    if mission is not None and mission.position_source is not None:
+        # pid and position read estimate/odom; of the chain only motion capture reads the truth.
+        chain = int(mission.position_source.topic == ESTIMATORS["mocap"][0])
+    else:
+        chain = 1 if mission is None else 2 + (mission.compensation == "odom")  # pid (+ position, + filter)
     return chain + 1 + record  # fly's monitor, and its recorder

@@ -338,6 +338,9 @@ def graph_specs(
                 pid=pid,
                 lockstep=lockstep,
                 params_file=str(args.params_file),
+                world=str(args.world),
+                sensors=str(args.sensors),
+                seed=int(args.seed),
             )
             continue
         setpoint: dict[str, object] = {**common, "scenario": str(scenario_path)}
