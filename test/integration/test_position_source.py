@@ -1,0 +1,71 @@
+"""A mission closed on an estimate (fly --position-source mocap): the flight is as deterministic as
+one on the ground truth, holds its position, and the fused estimate is no worse than what it fuses."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from bagsupport import topic_digests
+from rosharness import fresh_domain
+
+pytestmark = pytest.mark.integration
+
+QUADSIM = str(Path(sys.executable).with_name("quadsim"))
+# Measured 2026-12-18: 1.2 cm rms with the 5 mm mocap noise (0.0 cm on the ground truth).
+HOLD_RMS_BOUND_M = 0.02
+
+
+def quadsim(*args: str) -> subprocess.CompletedProcess[str]:
+    proc = subprocess.run([QUADSIM, *args], capture_output=True, text=True, timeout=900, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+def fly(out: Path, seed: int) -> dict[str, object]:
+    fresh_domain()
+    quadsim("fly", "--scenario", "hold", "--duration", "4", "--position-source", "mocap", "--seed", str(seed),
+            "--out", str(out), "--quiet", "--no-plot")  # fmt: skip
+    summary = json.loads((out / "summary.json").read_text())
+    assert isinstance(summary, dict)
+    return summary
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("position_source")
+    out = {}
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        summary = fly(root / name, seed)
+        assert summary["status"] == "ok", summary
+        out[name] = root / name
+    return out
+
+
+def test_a_flight_on_an_estimate_is_deterministic(runs: dict[str, Path]) -> None:
+    a, b, c = (topic_digests(runs[k] / "bag") for k in ("a", "b", "c"))
+    assert "/mocap/pose" in a and "/estimate/odom" in a
+    assert a == b
+    assert a["/mocap/pose"] != c["/mocap/pose"] and a["/odom"] != c["/odom"]  # the seed is the estimator's
+
+
+def test_it_holds_its_position_on_the_estimate(runs: dict[str, Path]) -> None:
+    summary = json.loads((runs["a"] / "summary.json").read_text())
+    assert summary["steps"] == 2001
+    assert 0.0 < summary["position_rms_error_m"] < HOLD_RMS_BOUND_M
+
+
+def test_the_fused_estimate_is_no_worse_than_the_measurements(runs: dict[str, Path]) -> None:
+    for topic in ("mocap/pose", "estimate/odom"):
+        quadsim("eval", str(runs["a"]), "--estimate", topic)
+    scores = json.loads((runs["a"] / "summary.json").read_text())["localisation"]
+    mocap, fused = scores["/mocap/pose"], scores["/estimate/odom"]
+    assert mocap["associated_poses"] == 121  # 30 Hz for 4 s, on the 2 ms steps
+    assert fused["associated_poses"] == 2001
+    # 5 mm per axis: about sqrt(3) x 5 = 8.7 mm
+    assert 0.006 < mocap["ape_translation_rmse_m"] < 0.012
+    assert fused["ape_translation_rmse_m"] <= mocap["ape_translation_rmse_m"]
