@@ -14,12 +14,13 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
-    description="Baseline pose estimators for the localisation bench: AprilTag fiducials (OpenCV), motion capture",
+    description="Baseline estimators for the localisation bench: AprilTags, RGB-D odometry (OpenCV), motion capture",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "fiducial_node = quad_estimators.fiducial_node:main",
             "mocap_node = quad_estimators.mocap_node:main",
+            "rgbd_odometry_node = quad_estimators.rgbd_odometry_node:main",
         ]
     },
 )

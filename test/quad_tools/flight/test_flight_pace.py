@@ -89,3 +89,33 @@ def test_the_time_after_the_last_step_is_not_falling_behind(clock: list[float], 
     clock[0] += 1.0  # ...and the check comes a second later, while the last messages drain
     fly._falling_behind(monitor, args, outcome)  # type: ignore[arg-type]
     assert capsys.readouterr().err == ""
+
+
+class Record:
+    def __init__(self, latency: list[tuple[int, float, float | None]]) -> None:
+        self.latency = latency
+
+
+def _whole(realtime: float | None, *, sim: float, wall: float, commands: int, warned: bool = False) -> str | None:
+    monitor = StubMonitor()
+    monitor.sim_time, monitor.first_wall, monitor.last_wall = sim, 10.0, 10.0 + wall  # type: ignore[attr-defined]
+    monitor.records = {"": Record([(i, 0.0, 0.1) for i in range(commands)])}
+    pace = fly.Pace(warned=5.0 if warned else float("-inf"))
+    return fly.fell_behind(pace, monitor, realtime)  # type: ignore[arg-type]
+
+
+def test_a_flight_too_short_to_be_checked_is_judged_as_a_whole() -> None:
+    """2 s of sim at 50x that took 0.4 s: no check while flying saw it, the end does (it was flaky beside a CPU hog)."""
+    line = _whole(50.0, sim=2.0, wall=0.4, commands=1000)
+    assert line is not None and "warning at 2.00 s: free-running falls behind: the world runs at 5.00x" in line
+
+
+def test_the_whole_flight_names_lost_commands_too() -> None:
+    line = _whole(1.0, sim=2.0, wall=2.0, commands=500)
+    assert line is not None and "50% of steps get no new command" in line
+
+
+def test_the_whole_flight_says_nothing_when_on_time_warned_already_or_in_lockstep() -> None:
+    assert _whole(1.0, sim=2.0, wall=2.0, commands=1000) is None
+    assert _whole(50.0, sim=2.0, wall=0.4, commands=1000, warned=True) is None
+    assert _whole(None, sim=2.0, wall=10.0, commands=10) is None

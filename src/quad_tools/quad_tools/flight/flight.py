@@ -49,7 +49,7 @@ from .diagnose import CHAIN, MISSION_CHAIN, Stall, find_stall, unseen_answer
 from .graph import Graph, NodeSpec, Running
 from .interrupt import CtrlC
 from .monitor import Monitor
-from .pace import Pace, falling_behind
+from .pace import Pace, falling_behind, fell_behind
 from .step_split import logged_split, step_split
 from .summary import Summary, summarize, summary_lines
 
@@ -392,6 +392,9 @@ def _watch(
         if code in (EXIT_OK, EXIT_LOCKSTEP_TIMEOUT, EXIT_VEHICLE_EVENT):
             # The simulator ended the run itself and flushed: everything it sent is on its way.
             _drain(executor, received)
+            line = fell_behind(outcome.pace, monitor, plan.realtime)
+            if line:
+                _say(line, plan, force=True)
             _progress(monitor, duration, plan, end="\n")
             _report_events(monitor, plan, outcome)
             _sim_ended(code, monitor, outcome, plan)

@@ -39,12 +39,14 @@ class PositionSource:
     topic: str  # relative to the vehicle's namespace
     rate: float  # Hz: the estimate's schedule (its camera's, or mocap's); 0 = not waited for
     estimator: tuple[str, str, str] | None  # (node, module, class) of a bundled estimator fly starts, or None
+    estimate_type: str = "pose_with_covariance"  # fusion_node's estimate_type
 
 
 # Bundled estimators: the names --position-source takes for them, and their topics.
 ESTIMATORS = {
     "mocap": ("mocap/pose", ("mocap_node", "quad_estimators.mocap_node", "MocapNode")),
     "fiducial": ("fiducial/pose", ("fiducial_node", "quad_estimators.fiducial_node", "FiducialNode")),
+    "vo": ("vo/odom", ("rgbd_odometry_node", "quad_estimators.rgbd_odometry_node", "RgbdOdometryNode")),
 }
 
 
@@ -96,6 +98,7 @@ def add_arguments(parser: argparse.ArgumentParser, number: Callable[[str], float
         metavar="SOURCE",
         help="what the position and altitude loops close on: odom (ground truth, the default), mocap (motion "
         "capture, noisy truth at 30 Hz), fiducial (AprilTags in the camera: --sensors camera --world fiducials), "
+        "vo (RGB-D visual odometry: --sensors camera, a textured world), "
         "or the topic of your own estimator (PoseWithCovarianceStamped on the camera's frames); through fusion_node "
         "with the IMU, and in lockstep each frame's estimate is waited for",
     )
@@ -180,6 +183,8 @@ def position_source(args: argparse.Namespace) -> PositionSource | None:
                 f"--position-source fiducial: the world {args.world!r} has no AprilTags (use --world fiducials)"
             )
         return PositionSource(ESTIMATORS["fiducial"][0], camera.rate, ESTIMATORS["fiducial"][1])
+    if bundled == "vo":
+        return PositionSource(ESTIMATORS["vo"][0], camera.rate, ESTIMATORS["vo"][1], "odometry")
     return PositionSource(name, camera.rate, None)
 
 
@@ -234,6 +239,7 @@ def vehicle_nodes(
     fusion: dict[str, object] = {
         **common,
         "estimate_topic": source.topic,
+        "estimate_type": source.estimate_type,
         "camera_rate": source.rate,
         "wait_for_estimate": lockstep,
         "initial_position": [float(v) for v in start],
@@ -249,12 +255,12 @@ def vehicle_nodes(
     ]
     if source.estimator is not None:
         name, module, cls = source.estimator
-        own: dict[str, object] = (
-            {"rate": source.rate, "seed": seed + index}
-            if name == "mocap_node"
-            else {"world": world, "sensors": sensors}
-        )
-        specs.append(NodeSpec(name, module, {**common, **own}, cls, namespace))
+        settings: dict[str, dict[str, object]] = {
+            "mocap_node": {"rate": source.rate, "seed": seed + index},
+            "fiducial_node": {"world": world, "sensors": sensors},
+            "rgbd_odometry_node": {"sensors": sensors, "initial_position": [float(v) for v in start], "seed": seed},
+        }
+        specs.append(NodeSpec(name, module, {**common, **settings[name]}, cls, namespace))
     return specs
 
 

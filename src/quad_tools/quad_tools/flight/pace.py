@@ -36,10 +36,35 @@ def falling_behind(pace: Pace, monitor: Monitor, realtime: float | None, now: fl
     pace.wall, pace.sim = stepped, sim
     if realtime is None or sim <= last_sim or last_sim == 0.0 or stepped <= last_wall:
         return None  # lockstep, nothing new, or a window that holds the start-up wait
-    factor = (sim - last_sim) / (stepped - last_wall)
-    steps = (sim - last_sim) / (monitor.period_ns * 1e-9) * len(monitor.records)
-    without = max(0.0, 1.0 - len(recent) / steps) if steps else 0.0
-    late = sorted(e[1] for e in recent)
+    signs = _signs(monitor, realtime, sim - last_sim, stepped - last_wall, recent)
+    if not signs or now - pace.warned < WARNING_PERIOD:
+        return None
+    pace.warned = now
+    return _warning(sim, signs)
+
+
+def fell_behind(pace: Pace, monitor: Monitor, realtime: float | None) -> str | None:
+    """At the end of a free-running flight that no warning has covered yet: the same signs over the whole flight.
+
+    The checks while flying come every half wall second and the first only starts the window, so
+    a flight that is over within a second (a short one, or a fast one) is never checked; this
+    one is, whatever the machine's speed.
+    """
+    first, last, sim = monitor.first_wall, monitor.last_wall, monitor.sim_time
+    if realtime is None or pace.warned > -math.inf or first is None or last is None or last <= first or sim <= 0.0:
+        return None
+    entries = [e for record in monitor.records.values() for e in record.latency]
+    signs = _signs(monitor, realtime, sim, last - first, entries)
+    return _warning(sim, signs) if signs else None
+
+
+def _signs(
+    monitor: Monitor, realtime: float, sim_span: float, wall_span: float, entries: list[tuple[int, float, float | None]]
+) -> list[str]:
+    factor = sim_span / wall_span
+    steps = sim_span / (monitor.period_ns * 1e-9) * len(monitor.records)
+    without = max(0.0, 1.0 - len(entries) / steps) if steps else 0.0
+    late = sorted(e[1] for e in entries)
     signs = []
     if factor < 0.9 * realtime:
         signs.append(f"the world runs at {factor:.2f}x real time of the {realtime:g}x asked")
@@ -47,9 +72,10 @@ def falling_behind(pace: Pace, monitor: Monitor, realtime: float | None, now: fl
         signs.append(f"{without:.0%} of steps get no new command (the vehicle flies on the one before)")
     if late and late[len(late) // 2] >= 1.0:
         signs.append(f"commands arrive up to {late[-1]:.0f} steps after their step")
-    if not signs or now - pace.warned < WARNING_PERIOD:
-        return None
-    pace.warned = now
+    return signs
+
+
+def _warning(sim: float, signs: list[str]) -> str:
     return (
         f"\nwarning at {sim:.2f} s: free-running falls behind: {'; '.join(signs)}. "
         "Lockstep (no --realtime) or a lower factor keeps up."
