@@ -46,6 +46,9 @@ ROS_FREE = (
     "quad_msgs_bridge.rotations",
     "quad_estimators.fiducial",
     "quad_estimators.fiducial_bench",
+    "quad_estimators.rgbd_odometry",
+    "quad_estimators.odometry_bench",
+    "quad_controller.position_fusion",
 )
 
 

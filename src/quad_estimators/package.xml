@@ -3,7 +3,7 @@
 <package format="3">
   <name>quad_estimators</name>
   <version>0.1.0</version>
-  <description>Baseline pose estimators for the localisation bench: AprilTag fiducials (OpenCV) as ROS 2 nodes</description>
+  <description>Baseline estimators for the localisation bench: AprilTags, RGB-D odometry (OpenCV), motion capture</description>
   <maintainer email="quadsim@example.com">quadsim team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>quad_msgs_bridge</exec_depend>

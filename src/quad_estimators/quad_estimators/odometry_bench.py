@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from quad_msgs_bridge.paths import resolve
 from quad_sim.physics.pybullet_scenery import add_scenery
 from quad_sim.physics.scenery import load_scenery
 from quad_sim.sensors.camera_config import CameraParams
@@ -71,8 +72,6 @@ def run_circle(
     truth, estimate, keyframes = [], [], 0
     cid = p.connect(p.DIRECT)
     try:
-        from quad_msgs_bridge.paths import resolve
-
         add_scenery(cid, load_scenery(resolve("worlds", world)))
         renderer = PyBulletCamera(cid, params)
         k = renderer.intrinsics.k
