@@ -186,7 +186,7 @@ def test_fly_in_the_checkerboard_world_is_the_same_flight_where_it_touches_nothi
         figures[world] = (summary["roll_segments"], summary["altitude_overshoot_percent"], summary["steps"])
     assert figures["checkerboard"] == figures["empty"]
     code, _, err = fly_to_end("--world", "moon", "--duration", "1", out=tmp_path / "moon", timeout=120)
-    assert code == 2 and "no world named 'moon' (available: checkerboard, empty)" in err
+    assert code == 2 and "no world named 'moon' (available: checkerboard, empty, fiducials)" in err
 
 
 def test_fly_refuses_a_bad_vehicle_before_starting(tmp_path: Path) -> None:

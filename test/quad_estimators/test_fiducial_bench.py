@@ -1,9 +1,9 @@
 """The fiducial estimator on the simulator's own frames: the hover's error bound, and the grid.
 
-The bounds are the measured maxima of docs/localisation.md ("Fiducial estimator", measured
-2026-12-18 with quad_estimators.fiducial_bench), rounded up to the next step of the table's
-precision: TinyRenderer gives the same pixels on every machine, so these frames are the
-measured ones. A change that makes them worse should fail here and be measured again.
+The bounds sit just above the maxima measured for docs/localisation.md ("Fiducial estimator",
+2026-12-18, quad_estimators.fiducial_bench); each assertion names its measured value.
+TinyRenderer gives the same pixels on every machine, so these frames are the measured ones: a
+change that makes them worse should fail here and be measured again.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -67,6 +67,7 @@ class Sample:
     nees: float  # the 6-dof normalised error e^T P^-1 e (about 6 when the covariance is right); nan when not
     corner_rms: float  # px, the detected corners against the true projections; nan when not detected
     tags: tuple[int, ...]  # the ids used
+    in_frame: bool = True  # the grid: all four corners of the tag's black border fall on the image
 
 
 @contextmanager
@@ -135,6 +136,19 @@ def _log(r: np.ndarray) -> np.ndarray:
     return np.asarray(w).ravel()
 
 
+def _corners(tag: Tag) -> np.ndarray:
+    """The black border's corners in the world, in cv2.aruco's order."""
+    s = 0.5 * tag.size
+    local = np.array([[-s, s, 0.0], [s, s, 0.0], [s, -s, 0.0], [-s, -s, 0.0]])
+    return local @ tag.rotation.T + np.asarray(tag.position)
+
+
+def _in_frame(tag: Tag, optical: OpticalPose, camera: PyBulletCamera) -> bool:
+    uv = project(_corners(tag), optical, camera.intrinsics)
+    w, h = camera.params.width, camera.params.height
+    return bool(np.isfinite(uv).all() and (uv >= 0).all() and (uv[:, 0] <= w - 1).all() and (uv[:, 1] <= h - 1).all())
+
+
 def _corner_rms(
     estimator: FiducialEstimator, rgb: np.ndarray, optical: OpticalPose, camera: PyBulletCamera, tags: dict[int, Tag]
 ) -> float:
@@ -144,9 +158,7 @@ def _corner_rms(
         tag = tags.get(d.id)
         if tag is None:
             continue
-        s = 0.5 * tag.size
-        local = np.array([[-s, s, 0.0], [s, s, 0.0], [s, -s, 0.0], [-s, -s, 0.0]])
-        truth = project(local @ tag.rotation.T + np.asarray(tag.position), optical, camera.intrinsics)
+        truth = project(_corners(tag), optical, camera.intrinsics)
         errors.append(np.sum((d.corners - truth) ** 2, axis=1))
     return float(math.sqrt(np.mean(np.concatenate(errors)))) if errors else math.nan
 
@@ -175,7 +187,8 @@ def sweep(
                 position, rotation = base_pose_of(optical, mount)
                 rgb = renderer.render_pose(optical).rgb
                 rms = _corner_rms(estimator, rgb, optical, renderer, tags)
-                samples.append(_score(estimator.estimate(rgb, k), position, rotation, distance, angle, rms))
+                sample = _score(estimator.estimate(rgb, k), position, rotation, distance, angle, rms)
+                samples.append(replace(sample, in_frame=_in_frame(tag, optical, renderer)))
     return tuple(samples)
 
 
@@ -229,28 +242,49 @@ def hover(
     return tuple(samples)
 
 
-def _row(s: Sample) -> str:
+def _cell(s: Sample) -> str:
     if not s.detected:
-        return f"| {s.distance:.1f} | {math.degrees(s.angle):.0f} | not detected | | | | |"
-    return (
-        f"| {s.distance:.1f} | {math.degrees(s.angle):.0f} | {100 * s.position_error:.2f} | "
-        f"{math.degrees(s.rotation_error):.2f} | {100 * s.position_sigma:.2f} | {s.nees:.1f} | {s.corner_rms:.2f} |"
+        return "not detected" if s.in_frame else "out of frame"
+    return f"{100 * s.position_error:.2f} / {math.degrees(s.rotation_error):.2f} ({100 * s.position_sigma:.1f})"
+
+
+def table(samples: Sequence[Sample]) -> str:
+    """A markdown table: a row per distance, a column per angle, each cell "position error cm /
+    rotation error deg (sigma cm)", then the consistency of the covariance and the corners."""
+    angles = sorted({s.angle for s in samples})
+    distances = sorted({s.distance for s in samples})
+    cells = {(s.distance, s.angle): _cell(s) for s in samples}
+    lines = [
+        "| distance | " + " | ".join(f"{math.degrees(a):.0f} deg" for a in angles) + " |",
+        "|---" * (len(angles) + 1) + "|",
+    ]
+    lines += [f"| {d:g} m | " + " | ".join(cells[(d, a)] for a in angles) + " |" for d in distances]
+    found = [s for s in samples if s.detected]
+    lines.append("")
+    lines.append(
+        f"{len(found)} of {len(samples)} frames gave a pose; NEES mean {np.mean([s.nees for s in found]):.1f} "
+        f"(6 if the covariance is right), corners {math.sqrt(np.mean([s.corner_rms**2 for s in found])):.2f} px RMS "
+        "from the true projections"
     )
+    return "\n".join(lines)
+
+
+SMALL_TAG = 0.2  # m: a tag a third of the pad's, for the near end of the grid
+SMALL_DISTANCES = (0.5, 0.75, 1.0, 1.5, 2.0)  # m
 
 
 def main() -> None:
-    print("| distance m | angle deg | position error cm | rotation error deg | sigma cm | NEES | corner rms px |")
-    print("|---|---|---|---|---|---|---|")
-    for s in sweep():
-        print(_row(s))
+    for size, distances in ((0.6, DISTANCES), (SMALL_TAG, SMALL_DISTANCES)):
+        print(f"tag {size} m (the black border's side):\n")
+        print(table(sweep(distances, tag_size=size)) + "\n")
     for name, only in (("all tags", None), ("pad tag only", (0,))):
         samples = hover(only=only)
         found = [s for s in samples if s.detected]
         print(
             f"hover, {name}: {len(found)}/{len(samples)} detected, position error max "
             f"{100 * max(s.position_error for s in found):.2f} cm, rotation max "
-            f"{max(math.degrees(s.rotation_error) for s in found):.2f} deg, NEES median "
-            f"{np.median([s.nees for s in found]):.1f}, corner rms {np.nanmean([s.corner_rms for s in found]):.2f} px"
+            f"{max(math.degrees(s.rotation_error) for s in found):.2f} deg, NEES mean "
+            f"{np.mean([s.nees for s in found]):.1f}, corners {np.nanmean([s.corner_rms for s in found]):.2f} px RMS"
         )
 
 

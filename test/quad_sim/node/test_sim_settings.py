@@ -90,7 +90,7 @@ def test_the_world_parameter_picks_a_world_file_and_defaults_to_the_bare_ground(
     assert world_spec(start_up(), vehicle, resolve=resolve).scenery.empty
     spec = world_spec(start_up(world="checkerboard"), vehicle, resolve=resolve)
     assert spec.scenery.name == "checkerboard" and spec.scenery.objects
-    with pytest.raises(ConfigError, match=r"no world named 'moon' \(available: checkerboard, empty\)"):
+    with pytest.raises(ConfigError, match=r"no world named 'moon' \(available: checkerboard, empty, fiducials\)"):
         world_spec(start_up(world="moon"), vehicle, resolve=resolve)
 
 

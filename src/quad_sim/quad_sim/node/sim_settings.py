@@ -124,7 +124,7 @@ PARAMETERS: dict[str, Param] = {
     "gui": Param(False, "open the PyBullet GUI (needs a display)"),
     "seed": Param(0, "seed of the sensor noise generator"),
     "aero": Param("none", "aerodynamics and wind: a name in config/aero/ (none, outdoor) or a path"),
-    "world": Param("empty", "static scenery: a name in config/worlds/ (empty, checkerboard) or a path"),
+    "world": Param("empty", "static scenery: a name in config/worlds/ (empty, checkerboard, fiducials) or a path"),
     "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448, camera) or a path"),
     "camera_renderer": Param(
         "tiny", "renderer of the suite's camera: tiny (PyBullet's CPU TinyRenderer) or egl (OpenGL via libEGL)"
