@@ -58,6 +58,7 @@ def test_exact_corners_give_the_pose_back(ids: tuple[int, ...]) -> None:
     q = np.asarray(ORIENTATION) / np.linalg.norm(ORIENTATION)
     assert abs(float(np.dot(estimate.orientation, q))) == pytest.approx(1.0, abs=1e-12)
     assert [fix.id for fix in estimate.tags] == list(ids) and estimate.rms_px < 1e-5
+    assert estimate.ambiguity < 1e-6  # exact corners: IPPE's other pose fits far worse
     pad = next(fix for fix in estimate.tags if fix.id == ids[0])
     camera = optical_pose(POSITION, ORIENTATION, CAMERA).position
     assert pad.distance == pytest.approx(float(np.linalg.norm(camera - np.asarray(TAGS[ids[0]].position))))

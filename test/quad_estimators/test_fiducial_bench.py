@@ -50,6 +50,16 @@ def test_the_grid_measures_each_distance_and_angle() -> None:
     assert all(0.0 < s.corner_rms < 1.0 for s in samples)
 
 
+def test_a_far_lone_tag_is_close_to_ambiguous_and_says_so() -> None:
+    """6 m from the 0.6 m tag at 30 deg: IPPE's other pose (metres off) reprojects nearly as well."""
+    (far,) = sweep((6.0,), (30.0,))
+    near, other = sweep((1.5, 4.0), (45.0,))
+    # Measured: 0.55 (squared errors 0.232 and 0.422 px^2); the right pose still won (46.47 cm off,
+    # where the other was 5.95 m off). From 1.5 m the other pose fits far worse.
+    assert 0.4 < far.ambiguity < 0.7 and far.position_error < 0.5
+    assert near.ambiguity < 0.05 and other.ambiguity < far.ambiguity
+
+
 def test_the_grid_camera_looks_at_the_tag_from_where_it_says() -> None:
     centre = np.array([0.0, 0.0, TAG_THICKNESS])
     for distance, angle in ((1.0, 0.0), (2.0, math.radians(60.0))):

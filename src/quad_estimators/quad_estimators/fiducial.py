@@ -21,12 +21,13 @@ own camera renders offline.
 **Covariance** (6 x 6, ROS order x, y, z, then rotations about x, y, z): first-order
 propagation of corner noise, cov = sigma^2 (J^T J)^-1, where J is the Jacobian of the corners'
 pixel coordinates with respect to a perturbation of base_link's pose, position in odom and a
-small rotation about odom's axes (R' = exp([dtheta]x) R), the convention
-robot_localization reads. sigma is ``corner_sigma``, the corner error measured on this
-simulator's frames (docs/localisation.md), raised to the fit's own residual
-sqrt(SSE / (2N - 6)) when that is larger (a corner that fits worse than the noise model says).
+small rotation about odom's axes (R' = exp([dtheta]x) R): the fixed-axis convention of
+geometry_msgs/PoseWithCovariance. sigma is ``corner_sigma``, chosen from the corner errors
+measured on this simulator's frames (docs/localisation.md), raised to the fit's own residual
+sqrt(SSE / (2N - 6)) when that is larger (corners that fit worse than the noise model says).
 What it does not hold: IPPE's ambiguity with a single tag (a wrong pick is a jump, not
-Gaussian noise) and the renderer's aliasing, which is not independent between corners.
+Gaussian noise; PoseEstimate.ambiguity says how close the pick was) and the renderer's
+aliasing, which is not independent between corners.
 """
 
 from __future__ import annotations
@@ -120,6 +121,12 @@ class PoseEstimate:
     tags: tuple[TagFix, ...]
     rms_px: float  # every used corner's reprojection error
     ignored: tuple[int, ...]  # ids seen that the map has not, or too small to use
+    # IPPE's two-fold choice: the chosen pose's squared reprojection error over every known
+    # corner divided by that of the other pose of the same tag, in [0, 1]. Near 0 the choice is
+    # clear (always, once a second tag is in view). Near 1 the other pose fits almost as well:
+    # harmless face-on, where the two nearly coincide, but from far and oblique it can be metres
+    # away, and a wrong pick would be a jump the covariance does not hold.
+    ambiguity: float = 0.0
 
 
 def _check_image(rgb: np.ndarray) -> np.ndarray:
@@ -219,8 +226,16 @@ class FiducialEstimator:
             return None
         world = np.concatenate([self._world[d.id] for d in used])
         image = np.concatenate([d.corners for d in used])
-        candidates = [c for d in used for c in self._ippe(d, kk)]
-        r_cw, t_cw = min(candidates, key=lambda c: _sse(world, image, kk, c[0], c[1]))
+        # Per tag, IPPE's poses scored on every known corner; the best seeds the fit, and its
+        # tag's other pose says how close the choice was.
+        poses = [self._ippe(d, kk) for d in used]
+        scored = [[_sse(world, image, kk, r, t) for r, t in pair] for pair in poses]
+        tag_i, branch = min(
+            ((i, j) for i, errors in enumerate(scored) for j in range(len(errors))), key=lambda ij: scored[ij[0]][ij[1]]
+        )
+        r_cw, t_cw = poses[tag_i][branch]
+        best, others = scored[tag_i][branch], [e for j, e in enumerate(scored[tag_i]) if j != branch]
+        ambiguity = min(1.0, best / min(others)) if others and math.isfinite(min(others)) and min(others) > 0 else 0.0
         rvec, _ = cv2.Rodrigues(r_cw)
         rvec, tvec = cv2.solvePnPRefineLM(world, image, kk, None, rvec, t_cw.reshape(3, 1).copy(), criteria=_LM_STOP)
         r_cw = _exp(rvec.ravel())
@@ -248,6 +263,7 @@ class FiducialEstimator:
             tags=fixes,
             rms_px=math.sqrt(sse / residual.size),
             ignored=ignored,
+            ambiguity=ambiguity,
         )
 
     def _ippe(self, d: Detection, k: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -68,6 +68,7 @@ class Sample:
     corner_rms: float  # px, the detected corners against the true projections; nan when not detected
     tags: tuple[int, ...]  # the ids used
     in_frame: bool = True  # the grid: all four corners of the tag's black border fall on the image
+    ambiguity: float = math.nan  # PoseEstimate.ambiguity: how close IPPE's other pose came
 
 
 @contextmanager
@@ -126,6 +127,7 @@ def _score(
         position_sigma=float(math.sqrt(np.trace(estimate.covariance[:3, :3]))),
         nees=nees,
         corner_rms=rms,
+        ambiguity=estimate.ambiguity,
         tags=tuple(fix.id for fix in estimate.tags),
     )
 
