@@ -32,3 +32,19 @@ class FrameSteps:
     def stamp_of(self, k: int) -> int:
         """Frame k's stamp, ns."""
         return self.step_of(k) * self.period_ns
+
+
+def publication_delay(rate: float, sensor_period_ns: int, workers: int) -> int:
+    """Steps from frame k's own step to the step the simulator publishes it on (camera_workers
+    ``workers``): 0 when it renders in process; with W render workers the fewest steps between
+    frame k and frame k + W, floor(W * steps per frame), at least 1 (quad_sim/world/cameras.py).
+
+    floor(a + b) - floor(a) >= floor(b), so no frame k + W is due before frame k is out. A node
+    that waits for a frame's answer (fusion_node's frame_delay_steps) waits this much later.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise ConfigError(f"camera workers must be an integer >= 0, got {workers!r}")
+    if workers == 0:
+        return 0
+    steps = FrameSteps(rate, sensor_period_ns)._steps_per_frame
+    return max(1, math.floor(workers * steps))

@@ -75,3 +75,25 @@ def test_your_own_estimator_is_a_topic(tmp_path: Path) -> None:
 def test_bad_combinations(tmp_path: Path, argv: list[str], match: str) -> None:
     with pytest.raises(CliError, match=match):
         plan(tmp_path, "--scenario", "hold", *argv)
+
+
+@pytest.mark.parametrize(("workers", "delay"), [(None, 16), ("0", 0), ("2", 33)])
+def test_fusion_waits_for_a_frame_as_late_as_the_simulator_publishes_it(
+    tmp_path: Path, workers: str | None, delay: int
+) -> None:
+    """The render workers publish frame k a fixed number of steps after its own (frame_steps.publication_delay);
+    fusion_node must not hold a step for an estimate of a frame not yet out."""
+    extra = () if workers is None else ("--camera-workers", workers)
+    p = plan(
+        tmp_path,
+        *("--scenario", "hold", "--position-source", "fiducial", "--sensors", "camera", "--world", "fiducials"),
+        *extra,
+    )
+    specs = {s.name: s for s in p.specs}
+    assert specs["fusion_node"].parameters["frame_delay_steps"] == delay
+    assert specs["sim_node"].parameters["camera_workers"] == (1 if workers is None else int(workers))
+
+
+def test_without_a_camera_no_frame_is_late(tmp_path: Path) -> None:
+    p = plan(tmp_path, "--scenario", "hold", "--position-source", "mocap")
+    assert {s.name: s for s in p.specs}["fusion_node"].parameters["frame_delay_steps"] == 0

@@ -20,14 +20,13 @@ The end of a run publishes the frames still in flight (``drain``), at its last s
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 
+from quad_msgs_bridge.frame_steps import publication_delay
 from quad_sim.errors import SimConfigError
 from quad_sim.sensors.camera_sensor import CameraFrame, CameraSensor
 from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderJob, View, ViewRenderer
@@ -55,15 +54,10 @@ def check_workers(value: object) -> int:
 
 
 def delay_steps(rate: float, sensor_period_ns: int, workers: int) -> int:
-    """Steps from a frame's own step to its publication: 0 in process; with W workers the
-    fewest steps between frame k and frame k + W (floor(W * steps per frame), at least 1).
-
-    floor(a + b) - floor(a) >= floor(b), so no frame k + W is due before frame k is out.
-    """
-    if workers == 0:
-        return 0
-    steps_per_frame = Fraction(10**9) / (Fraction(rate) * sensor_period_ns)
-    return max(1, math.floor(workers * steps_per_frame))
+    """Steps from a frame's own step to its publication: the contract's
+    (quad_msgs_bridge.frame_steps.publication_delay), which the nodes that wait for a frame's
+    answer read too: 0 in process, with W workers the fewest steps between frame k and k + W."""
+    return publication_delay(rate, sensor_period_ns, workers)
 
 
 class CameraPipeline:

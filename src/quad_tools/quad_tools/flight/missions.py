@@ -201,6 +201,7 @@ def vehicle_nodes(
     world: str = "empty",
     sensors: str = "ideal",
     seed: int = 0,
+    frame_delay_steps: int = 0,
 ) -> list[NodeSpec]:
     """The nodes of vehicle ``index``: filter, pid, position loop and reference (and, closed on an
     estimate, fusion_node and the estimator)."""
@@ -241,6 +242,9 @@ def vehicle_nodes(
         "estimate_topic": source.topic,
         "estimate_type": source.estimate_type,
         "camera_rate": source.rate,
+        # The simulator publishes frame k this many steps after its own (its render workers):
+        # the estimate of frame k cannot come before that step.
+        "frame_delay_steps": int(frame_delay_steps),
         "wait_for_estimate": lockstep,
         "initial_position": [float(v) for v in start],
     }

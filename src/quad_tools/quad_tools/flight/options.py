@@ -16,6 +16,7 @@ from pathlib import Path
 from quad_controller.gains import load_gains
 from quad_controller.scenario import Scenario, load_scenario
 from quad_msgs_bridge.errors import ConfigError, excerpt
+from quad_msgs_bridge.frame_steps import publication_delay
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.runtime import localhost_default
 from quad_msgs_bridge.vehicle import load_vehicle
@@ -359,6 +360,7 @@ def graph_specs(
                 world=str(args.world),
                 sensors=str(args.sensors),
                 seed=int(args.seed),
+                frame_delay_steps=_frame_delay(str(args.sensors), int(args.camera_workers)),
             )
             continue
         setpoint: dict[str, object] = {**common, "scenario": str(scenario_path)}
@@ -386,6 +388,12 @@ def _default_speed(scenario: Scenario) -> float:
     from quad_msgs_bridge.paths import default_vehicle
 
     return scenario.initial_rotor_speed(load_vehicle(default_vehicle()))
+
+
+def _frame_delay(sensors: str, workers: int) -> int:
+    """Steps after its own that the simulator publishes a frame on, for this suite's camera (0: none)."""
+    camera = load_sensors(resolve("sensors", sensors)).camera
+    return publication_delay(camera.rate, round(1e9 / SENSOR_RATE), workers) if camera.enabled else 0
 
 
 def _check_sensors(name: str) -> None:
