@@ -69,3 +69,36 @@ def test_the_fused_estimate_is_no_worse_than_the_measurements(runs: dict[str, Pa
     # 5 mm per axis: about sqrt(3) x 5 = 8.7 mm
     assert 0.006 < mocap["ape_translation_rmse_m"] < 0.012
     assert fused["ape_translation_rmse_m"] <= mocap["ape_translation_rmse_m"]
+
+
+# Measured 2026-12-18: over the pad at 1 m the tag gives 0.29 cm rms APE, and the hold on it 0.32 cm rms.
+PAD_HOLD_BOUND_M = 0.01
+PAD_APE_BOUND_M = 0.01
+
+
+@pytest.fixture(scope="module")
+def pad_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("pad")
+    for name in ("a", "b"):
+        fresh_domain()
+        args = ["--scenario", "pad_hover", "--world", "fiducials", "--sensors", "camera_down"]
+        args += ["--position-source", "fiducial", "--duration", "3", "--out", str(root / name), "--quiet", "--no-plot"]
+        quadsim("fly", *args)
+    return root / "a", root / "b"
+
+
+def test_a_hover_over_the_pad_on_the_fiducial_estimate_alone(pad_runs: tuple[Path, Path]) -> None:
+    run = pad_runs[0]
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["steps"] == 1501
+    assert summary["position_rms_error_m"] < PAD_HOLD_BOUND_M
+    quadsim("eval", str(run), "--estimate", "fiducial/pose")
+    score = json.loads((run / "summary.json").read_text())["localisation"]["/fiducial/pose"]
+    assert score["estimate_poses"] == 91  # every frame of 3 s at 30 Hz saw the tag
+    assert score["ape_translation_rmse_m"] < PAD_APE_BOUND_M
+
+
+def test_a_vision_in_the_loop_flight_is_deterministic(pad_runs: tuple[Path, Path]) -> None:
+    a, b = (topic_digests(run / "bag") for run in pad_runs)
+    assert "/fiducial/pose" in a and "/camera/image_raw" in a
+    assert a == b

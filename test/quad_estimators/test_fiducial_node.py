@@ -1,5 +1,5 @@
 """fiducial_node's wiring without a graph: a rendered frame and its CameraInfo in, the pose out
-(stamp, frame, covariance), re-sends answered again, nothing for a frame without tags, and
+(stamp, frame, covariance), re-sends answered again, "no fix" for a frame without tags, and
 each bad start-up parameter in one line."""
 
 from __future__ import annotations
@@ -99,15 +99,17 @@ def test_a_frame_gives_the_pose_stamped_and_in_odom(
         node.destroy_node()
 
 
-def test_a_frame_without_tags_gives_nothing(context: Context, frame: tuple[np.ndarray, tuple[float, ...]]) -> None:
+def test_a_frame_without_tags_says_no_fix(context: Context, frame: tuple[np.ndarray, tuple[float, ...]]) -> None:
     node, sent = _node(context)
     try:
         image, info = _messages(np.full_like(frame[0], 128), frame[1])
         node._on_info(info)
         node._on_image(image)
-        assert sent == [] and node.frames == 1 and node.estimates == 0
-        node._on_image(image)  # a re-send of a frame without an answer: still nothing
-        assert sent == []
+        assert len(sent) == 1 and node.frames == 1 and node.estimates == 0
+        msg = sent[0]
+        assert msg.pose.covariance[0] == -1.0 and conversions.stamp_to_ns(msg.header.stamp) == STAMP
+        node._on_image(image)  # a re-send: the same answer
+        assert len(sent) == 2 and sent[1] is msg
     finally:
         node.destroy_node()
 
@@ -123,7 +125,8 @@ def test_bad_messages_are_logged_and_skipped(context: Context, frame: tuple[np.n
         node._on_info(good_info)
         depth = conversions.image_msg(stamp_ns=STAMP, pixels=np.ones((240, 320), np.float32), encoding="32FC1")
         node._on_image(depth)
-        assert sent == [] and node.log.counts["bad-image"] == 1
+        assert node.log.counts["bad-image"] == 1
+        assert len(sent) == 1 and sent[0].pose.covariance[0] == -1.0  # answered all the same: no fix
     finally:
         node.destroy_node()
 

@@ -2,9 +2,11 @@
 
 Publishes geometry_msgs/PoseWithCovarianceStamped on ``fiducial/pose``: base_link's pose in
 ``odom``, stamped with the image's stamp, with the covariance fiducial.py derives (x, y, z,
-then rotations about odom's x, y, z; m^2 and rad^2). A frame with no tag of the world in it
-(or only tags too small to use) gives no message at all: an estimate of nothing would have to
-be invented, and a reader that needs one per frame can tell a missing stamp from a bad one.
+then rotations about odom's x, y, z; m^2 and rad^2). Every frame gets an answer: one with no
+tag of the world in it (or only tags too small to use, or an image it cannot read) gets a
+"no fix" message, ``pose.covariance[0] = -1`` and an identity pose, so that a reader in
+lockstep (fusion_node, ``fly --position-source fiducial``) knows the frame has been seen and
+waits for nothing more (docs/localisation.md).
 
 Parameters (read at start-up): ``world``, the world file whose tags make the map (the one the
 simulator flies in); ``sensors``, the suite whose camera gives the mount base_link ->
@@ -40,11 +42,16 @@ from .fiducial import DEFAULT_CORNER_SIGMA, DEFAULT_MIN_SIDE_PX, FiducialEstimat
 POSE_TOPIC = "fiducial/pose"  # relative: under the vehicle's namespace, like the camera's topics
 
 
-def pose_msg(stamp_ns: int, estimate: PoseEstimate) -> PoseWithCovarianceStamped:
-    """The estimate as a PoseWithCovarianceStamped in odom (covariance row-major, ROS's order)."""
+def pose_msg(stamp_ns: int, estimate: PoseEstimate | None) -> PoseWithCovarianceStamped:
+    """The estimate as a PoseWithCovarianceStamped in odom (covariance row-major, ROS's order);
+    None gives the "no fix" message (covariance[0] = -1, the identity pose)."""
     msg = PoseWithCovarianceStamped()
     msg.header.stamp = conversions.ns_to_stamp(stamp_ns)
     msg.header.frame_id = contract.WORLD_FRAME
+    if estimate is None:
+        msg.pose.pose.orientation.w = 1.0
+        msg.pose.covariance[0] = -1.0
+        return msg
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     p.x, p.y, p.z = (float(v) for v in estimate.position)
     q.x, q.y, q.z, q.w = estimate.orientation
@@ -118,20 +125,17 @@ class FiducialNode(ComposableNode):
             if stamp_ns == self.last_ns and self.last_out is not None:
                 self.pub.publish(self.last_out)  # a re-sent frame: the same answer
             return
+        estimate = None
         if msg.encoding != "rgb8":
             self.log.warn("bad-image", f"image rejected: encoding {msg.encoding!r}, expected 'rgb8'")
-            return
-        try:
-            estimate = self.estimator.estimate(conversions.image_pixels(msg), self.k)
-        except (MessageError, EstimatorError) as exc:
-            self.log.warn("bad-image", f"image rejected: {exc}")
-            return
+        else:
+            try:
+                estimate = self.estimator.estimate(conversions.image_pixels(msg), self.k)
+            except (MessageError, EstimatorError) as exc:
+                self.log.warn("bad-image", f"image rejected: {exc}")
         self.frames += 1
-        self.last_ns, self.last_out = stamp_ns, None
-        if estimate is None:
-            return
-        self.last_out = pose_msg(stamp_ns, estimate)
-        self.estimates += 1
+        self.estimates += estimate is not None
+        self.last_ns, self.last_out = stamp_ns, pose_msg(stamp_ns, estimate)
         self.pub.publish(self.last_out)
 
 

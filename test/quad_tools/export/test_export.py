@@ -235,3 +235,24 @@ def test_eval_writes_files_and_summary(camera_run: Path) -> None:
     assert entry["associated_poses"] == entry["estimate_poses"] == len(estimate_of(POSES)[0]) == 30
     # The estimate's noise is 2 cm per axis (PoseBagSpec): the APE's rmse is about sqrt(3) x 1 cm.
     assert 0.01 < entry["ape_translation_rmse_m"] < 0.03
+
+
+def test_no_fix_answers_are_not_scored(tmp_path: Path) -> None:
+    messages = pose_messages(POSES)
+    est_cov = [m for m in messages if m[0] == "/est_cov"]
+    for _, _, _, msg in est_cov[::3]:
+        msg.pose.covariance[0] = -1.0  # an estimator's "no fix" for this frame
+    run = _run(tmp_path / "nofix", messages)
+    assert main(["eval", str(run), "--estimate", "/est_cov"]) == 0
+    entry = json.loads((run / "summary.json").read_text())["localisation"]["/est_cov"]
+    assert entry["estimate_poses"] == len(est_cov) - len(est_cov[::3])
+    assert entry["ape_translation_max_m"] < 0.1  # the identity poses of "no fix" would be metres off
+
+
+def test_only_no_fix_answers(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    messages = pose_messages(POSES)
+    for topic, _, _, msg in messages:
+        if topic == "/est_cov":
+            msg.pose.covariance[0] = -1.0
+    run = _run(tmp_path / "allnofix", messages)
+    _fail(capsys, ["eval", str(run), "--estimate", "/est_cov"], 'holds only "no fix" answers')

@@ -98,8 +98,8 @@ def read_ground_truth(bag: Path, namespace: str = "") -> GroundTruth:
 
 
 def read_estimate(bag: Path, topic: str) -> Trajectory:
-    """The poses of an estimate topic (PoseStamped, PoseWithCovarianceStamped or Odometry); one-line CliError
-    naming the estimate topics the bag has when ``topic`` is missing or of another type."""
+    """The poses of an estimate topic (PoseStamped, PoseWithCovarianceStamped or Odometry), without its "no fix"
+    answers; one-line CliError naming the estimate topics the bag has when ``topic`` is missing or of another type."""
     reader = open_bag(bag)
     try:
         conns = [c for c in reader.connections if c.topic == topic]
@@ -117,6 +117,11 @@ def read_estimate(bag: Path, topic: str) -> Trajectory:
         series = _first_per_stamp(reader, topic, msgtype)
     finally:
         reader.close()
+    if msgtype != POSE:
+        # An estimator's "no fix" answer to a frame (docs/localisation.md): not a pose to score.
+        series = [(s, m) for s, m in series if not float(m.pose.covariance[0]) < 0.0]
+        if not series:
+            raise CliError(f'{topic} in {bag} holds only "no fix" answers (pose.covariance[0] < 0): nothing to score')
     pose = (lambda m: m.pose) if msgtype == POSE else (lambda m: m.pose.pose)
     return _trajectory(
         [s for s, _ in series],
