@@ -172,7 +172,7 @@ def test_a_waypoint_file_is_found_beside_the_scenario(tmp_path: Path) -> None:
         ({"type": "waypoints", "file": 3}, r"trajectory\.file: expected a waypoint file's name or path, got 3"),
         (
             {"type": "waypoints", "file": "nope"},
-            r"trajectory\.file: no waypoint named 'nope' \(available: hold, square\)",
+            r"trajectory\.file: no waypoint named 'nope' \(available: hold, pad, square\)",
         ),
         ({"type": "waypoints", "file": "gone.txt"}, r"trajectory\.file: \S*gone\.txt: no such waypoint file"),
         (

@@ -44,7 +44,8 @@ def test_resolve_by_name(source_tree: Path) -> None:
 def test_unknown_name_lists_what_is_available(source_tree: Path) -> None:
     with pytest.raises(
         ConfigError,
-        match=r"^no scenario named 'nope' \(available: circle, figure8, hold, hover, paper, square, takeoff\)$",
+        match=r"^no scenario named 'nope' \(available: circle, figure8, hold, hover, pad_hover, paper, square, "
+        r"takeoff\)$",
     ):
         paths.resolve("scenarios", "nope")
     with pytest.raises(ConfigError, match=r"^no vehicle named 'crazyflie' \(available: hummingbird\)$"):

@@ -140,7 +140,8 @@ def test_missing_scenario_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[s
     assert out == ""
     assert "Traceback" not in err
     assert _error_lines(err) == [
-        "quadsim fly: error: no scenario named 'nope' (available: circle, figure8, hold, hover, paper, square, takeoff)"
+        "quadsim fly: error: no scenario named 'nope' "
+        "(available: circle, figure8, hold, hover, pad_hover, paper, square, takeoff)"
     ]
     assert not rclpy.ok()
     assert list(no_ros.iterdir()) == []  # not even a run directory
