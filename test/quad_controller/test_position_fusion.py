@@ -126,3 +126,18 @@ def test_bad_inputs() -> None:
         f.measure(STEP, np.zeros(3), np.zeros((3, 3)))
     with pytest.raises(ControllerError, match="NaN or infinite value"):
         f.measure(STEP, np.array([np.inf, 0.0, 0.0]), np.eye(3))
+
+
+def test_an_implausible_measurement_is_kept_out_by_the_gate() -> None:
+    f = _fusion()
+    f.predict(0, LEVEL, HOVER)
+    assert f.measure(0, np.array([4.0, 2.0, 3.0]), np.eye(3) * 0.01**2) is False  # 3 m off, 1 cm sure
+    assert f.rejected == 1 and f.state().position == pytest.approx([1.0, 2.0, 3.0])
+    ungated = _fusion(gate=0.0)
+    ungated.predict(0, LEVEL, HOVER)
+    assert ungated.measure(0, np.array([4.0, 2.0, 3.0]), np.eye(3) * 0.01**2) is True
+
+
+def test_the_gate_must_not_be_negative() -> None:
+    with pytest.raises(ControllerError, match="gate must be >= 0"):
+        _fusion(gate=-1.0)

@@ -37,7 +37,7 @@ from quad_msgs_bridge.runtime import RateLimitedLog, run_node
 from quad_msgs_bridge.vehicle import load_vehicle
 
 from .errors import ControllerError
-from .position_fusion import PositionFusion
+from .position_fusion import GATE, PositionFusion
 
 
 class EstimateType(enum.Enum):
@@ -80,6 +80,7 @@ class FusionNode(ComposableNode):
             "initial_position": ([0.0, 0.0, 0.0], "m: where the vehicle starts, in odom"),
             "initial_sigma": (0.1, "m: how well the start is known"),
             "accel_noise": (0.5, "m/s^2/sqrt(Hz): the acceleration the prediction allows for"),
+            "gate": (GATE, "squared Mahalanobis distance above which an estimate is an outlier; 0 = no gate"),
             "params_file": ("", "vehicle parameter file (its gravity); empty = the bundled Hummingbird"),
         }
         for name, (default, text) in declare.items():
@@ -117,6 +118,7 @@ class FusionNode(ComposableNode):
                 initial_sigma=float(p("initial_sigma").value),
                 accel_noise=float(p("accel_noise").value),
                 gravity=vehicle.gravity,
+                gate=float(p("gate").value),
             )
         except ControllerError as exc:  # a bad setting, named
             raise ConfigError(str(exc)) from None
@@ -194,7 +196,9 @@ class FusionNode(ComposableNode):
             self.log.warn("bad-estimate", f"{self.estimate_topic} at {stamp} ns rejected: {exc}")
             return
         if not used:
-            self.log.warn("late-estimate", f"{self.estimate_topic} at {stamp} ns is off the steps or too old")
+            self.log.warn(
+                "unused-estimate", f"{self.estimate_topic} at {stamp} ns not used: an outlier, off the steps or too old"
+            )
 
     # --- output -----------------------------------------------------------------------------
 

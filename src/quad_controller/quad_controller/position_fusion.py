@@ -7,7 +7,10 @@ the moment it describes. This filter fills the gap:
 - predict at every IMU sample with the world acceleration a = R f + g, f the specific force
   in the body, R the attitude estimate (the complementary filter's), g = (0, 0, -gravity):
   p += v dt + a dt^2 / 2, v += a dt, the covariance grown by white acceleration noise;
-- update with a position measurement and its covariance (the estimate's own);
+- update with a position measurement and its covariance (the estimate's own), unless its
+  innovation is implausible: a squared Mahalanobis distance above ``gate`` (16.27, chi-square
+  of 3 degrees of freedom at 99.9 %) is an outlier, such as a fiducial pose from the wrong one
+  of IPPE's two solutions, and is counted in ``rejected`` instead;
 - a measurement stamped in the past (a late frame) rolls the filter back to its stamp,
   updates there and predicts forward again through the IMU samples since, from a history
   kept for ``history`` samples: the result is what it would have been had the measurement
@@ -24,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ControllerError
+
+GATE = 16.27  # chi-square, 3 degrees of freedom, 99.9 %
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,7 @@ class PositionFusion:
         accel_noise: float,
         gravity: float,
         history: int = 500,
+        gate: float = GATE,
     ) -> None:
         if not initial_sigma > 0.0:
             raise ControllerError(f"initial_sigma must be > 0 m, got {initial_sigma}")
@@ -61,6 +67,10 @@ class PositionFusion:
             raise ControllerError(f"accel_noise must be > 0 m/s^2/sqrt(Hz), got {accel_noise}")
         if history < 1:
             raise ControllerError(f"history must be >= 1 sample, got {history}")
+        if not gate >= 0.0:
+            raise ControllerError(f"gate must be >= 0 (0: no gate), got {gate}")
+        self.gate = gate
+        self.rejected = 0  # measurements the gate kept out
         self.accel_noise = accel_noise
         self.gravity = np.array([0.0, 0.0, -gravity])
         x0 = np.concatenate([np.asarray(initial_position, dtype=float).reshape(3), np.zeros(3)])
@@ -110,8 +120,9 @@ class PositionFusion:
     def measure(self, stamp_ns: int, position: np.ndarray, covariance: np.ndarray) -> bool:
         """A position measurement of the moment ``stamp_ns`` (an IMU sample's stamp, now or earlier).
 
-        False (and counted in ``late_dropped``) if it is older than the history or stamped
-        between samples; a measurement of a sample not yet predicted is an error.
+        False if it is older than the history or stamped between samples (counted in
+        ``late_dropped``) or fails the gate (counted in ``rejected``); a measurement of a sample
+        not yet predicted is an error.
         """
         z = np.asarray(position, dtype=float).reshape(3)
         r = np.asarray(covariance, dtype=float).reshape(3, 3)
@@ -128,6 +139,10 @@ class PositionFusion:
             return False
         samples = list(self._history)
         at = samples[index]
+        innovation = z - at.x[:3]
+        if self.gate > 0.0 and float(innovation @ np.linalg.solve(at.p[:3, :3] + r, innovation)) > self.gate:
+            self.rejected += 1
+            return False
         x, p = self._update(at.x, at.p, z, r)
         samples[index] = _Sample(at.stamp_ns, at.acceleration, x, p, (*at.measurements, (z, r)))
         # Predict forward again; each later sample's own measurements are applied again in turn.

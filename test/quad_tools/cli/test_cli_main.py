@@ -180,3 +180,28 @@ def test_run_errors_are_one_line_without_banner(
         "quadsim run: error: package 'no_such_package' not found "
         "(searched AMENT_PREFIX_PATH; did `make setup` build ros_ws/?)"
     ]
+
+
+def test_a_reader_that_goes_away_ends_the_verb_quietly(tmp_path: Path) -> None:
+    """`quadsim eval RUN ... | head -1`: the pipe closes under the verb; exit 141 (SIGPIPE), no traceback."""
+    import sys
+
+    script = tmp_path / "verb.py"
+    script.write_text(
+        "import argparse, sys\n"
+        "from quad_tools.cli import main as m\n"
+        "def verb(args):\n"
+        "    for _ in range(100000):\n"
+        "        print('x' * 100)\n"
+        "    return 0\n"
+        "m.build_parser = lambda: argparse.ArgumentParser()\n"
+        "argparse.ArgumentParser.parse_args = lambda self, a=None: argparse.Namespace(func=verb, verb='v')\n"
+        "sys.exit(m.main([]))\n"
+    )
+    proc = subprocess.run(
+        f"{sys.executable} {script} | head -1; echo \"${{PIPESTATUS[0]}}\"",
+        shell=True, executable="/bin/bash", capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    lines = proc.stdout.splitlines()
+    assert lines == ["x" * 100, "141"], proc.stdout[-300:]
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
