@@ -99,15 +99,20 @@ def test_a_frame_gives_the_pose_stamped_and_in_odom(
         node.destroy_node()
 
 
-def test_a_frame_without_tags_gives_nothing(context: Context, frame: tuple[np.ndarray, tuple[float, ...]]) -> None:
+def test_a_frame_without_tags_gets_no_fix(context: Context, frame: tuple[np.ndarray, tuple[float, ...]]) -> None:
     node, sent = _node(context)
     try:
         image, info = _messages(np.full_like(frame[0], 128), frame[1])
         node._on_info(info)
         node._on_image(image)
-        assert sent == [] and node.frames == 1 and node.estimates == 0
-        node._on_image(image)  # a re-send of a frame without an answer: still nothing
-        assert sent == []
+        assert len(sent) == 1 and node.frames == 1 and node.estimates == 0
+        msg = sent[0]
+        # The contract's "no fix": covariance[0] < 0, stamped with the frame, in odom.
+        assert msg.pose.covariance[0] == -1.0 and not any(msg.pose.covariance[1:])
+        assert conversions.stamp_to_ns(msg.header.stamp) == STAMP and msg.header.frame_id == contract.WORLD_FRAME
+        assert msg.pose.pose.orientation.w == 1.0
+        node._on_image(image)  # a re-send: the same answer again
+        assert len(sent) == 2 and sent[1] is msg and node.frames == 1
     finally:
         node.destroy_node()
 

@@ -2,9 +2,12 @@
 
 Publishes geometry_msgs/PoseWithCovarianceStamped on ``fiducial/pose``: base_link's pose in
 ``odom``, stamped with the image's stamp, with the covariance fiducial.py derives (x, y, z,
-then rotations about odom's x, y, z; m^2 and rad^2). A frame with no tag of the world in it
-(or only tags too small to use) gives no message at all: an estimate of nothing would have to
-be invented, and a reader that needs one per frame can tell a missing stamp from a bad one.
+then rotations about odom's x, y, z; m^2 and rad^2). Every frame gets an answer: one with no
+tag of the world in it (or only tags too small to use) gets the contract's "no fix" message,
+``pose.covariance[0] = -1`` (the identity pose at the origin, the rest of the covariance
+zero), which fusion_node counts without applying. So a reader in lockstep, waiting for the
+estimate of each frame, knows the frame has been seen and never waits for an answer that
+will not come.
 
 Parameters (read at start-up): ``world``, the world file whose tags make the map (the one the
 simulator flies in); ``sensors``, the suite whose camera gives the mount base_link ->
@@ -40,15 +43,22 @@ from .fiducial import DEFAULT_CORNER_SIGMA, DEFAULT_MIN_SIDE_PX, FiducialEstimat
 POSE_TOPIC = "fiducial/pose"  # relative: under the vehicle's namespace, like the camera's topics
 
 
-def pose_msg(stamp_ns: int, estimate: PoseEstimate) -> PoseWithCovarianceStamped:
-    """The estimate as a PoseWithCovarianceStamped in odom (covariance row-major, ROS's order)."""
+def pose_msg(stamp_ns: int, estimate: PoseEstimate | None) -> PoseWithCovarianceStamped:
+    """The estimate as a PoseWithCovarianceStamped in odom (covariance row-major, ROS's order);
+    None gives the "no fix" message (covariance[0] = -1, contract.ESTIMATE_ODOM's convention)."""
     msg = PoseWithCovarianceStamped()
     msg.header.stamp = conversions.ns_to_stamp(stamp_ns)
     msg.header.frame_id = contract.WORLD_FRAME
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in estimate.position)
-    q.x, q.y, q.z, q.w = estimate.orientation
-    msg.pose.covariance = [float(v) for v in estimate.covariance.ravel()]
+    if estimate is None:
+        q.w = 1.0
+        covariance = np.zeros(36)
+        covariance[0] = -1.0
+    else:
+        p.x, p.y, p.z = (float(v) for v in estimate.position)
+        q.x, q.y, q.z, q.w = estimate.orientation
+        covariance = estimate.covariance.ravel()
+    msg.pose.covariance = [float(v) for v in covariance]
     return msg
 
 
@@ -87,8 +97,8 @@ class FiducialNode(ComposableNode):
         self.pending: Image | None = None  # the newest image that came before any CameraInfo
         self.last_ns: int | None = None
         self.last_out: PoseWithCovarianceStamped | None = None
-        self.frames = 0  # images estimated from
-        self.estimates = 0  # poses published (re-sends not counted)
+        self.frames = 0  # images answered (re-sends not counted)
+        self.estimates = 0  # of them, answered with a pose (the others with "no fix")
         self.pub = self.create_publisher(PoseWithCovarianceStamped, POSE_TOPIC, contract.PUBLISHED)
         image, info = contract.CAMERA_IMAGE, contract.CAMERA_INFO
         self.create_subscription(image.msg_type, image.name, self._on_image, image.qos)
@@ -127,11 +137,9 @@ class FiducialNode(ComposableNode):
             self.log.warn("bad-image", f"image rejected: {exc}")
             return
         self.frames += 1
-        self.last_ns, self.last_out = stamp_ns, None
-        if estimate is None:
-            return
-        self.last_out = pose_msg(stamp_ns, estimate)
-        self.estimates += 1
+        if estimate is not None:
+            self.estimates += 1
+        self.last_ns, self.last_out = stamp_ns, pose_msg(stamp_ns, estimate)
         self.pub.publish(self.last_out)
 
 
