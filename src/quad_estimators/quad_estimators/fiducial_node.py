@@ -3,11 +3,10 @@
 Publishes geometry_msgs/PoseWithCovarianceStamped on ``fiducial/pose``: base_link's pose in
 ``odom``, stamped with the image's stamp, with the covariance fiducial.py derives (x, y, z,
 then rotations about odom's x, y, z; m^2 and rad^2). Every frame gets an answer: one with no
-tag of the world in it (or only tags too small to use) gets the contract's "no fix" message,
-``pose.covariance[0] = -1`` (the identity pose at the origin, the rest of the covariance
-zero), which fusion_node counts without applying. So a reader in lockstep, waiting for the
-estimate of each frame, knows the frame has been seen and never waits for an answer that
-will not come.
+tag of the world in it (or only tags too small to use, or an image it cannot read) gets a
+"no fix" message, ``pose.covariance[0] = -1`` and an identity pose, so that a reader in
+lockstep (fusion_node, ``fly --position-source fiducial``) knows the frame has been seen and
+waits for nothing more (docs/localisation.md).
 
 Parameters (read at start-up): ``world``, the world file whose tags make the map (the one the
 simulator flies in); ``sensors``, the suite whose camera gives the mount base_link ->
@@ -45,20 +44,18 @@ POSE_TOPIC = "fiducial/pose"  # relative: under the vehicle's namespace, like th
 
 def pose_msg(stamp_ns: int, estimate: PoseEstimate | None) -> PoseWithCovarianceStamped:
     """The estimate as a PoseWithCovarianceStamped in odom (covariance row-major, ROS's order);
-    None gives the "no fix" message (covariance[0] = -1, contract.ESTIMATE_ODOM's convention)."""
+    None gives the "no fix" message (covariance[0] = -1, the identity pose)."""
     msg = PoseWithCovarianceStamped()
     msg.header.stamp = conversions.ns_to_stamp(stamp_ns)
     msg.header.frame_id = contract.WORLD_FRAME
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation
     if estimate is None:
-        q.w = 1.0
-        covariance = np.zeros(36)
-        covariance[0] = -1.0
-    else:
-        p.x, p.y, p.z = (float(v) for v in estimate.position)
-        q.x, q.y, q.z, q.w = estimate.orientation
-        covariance = estimate.covariance.ravel()
-    msg.pose.covariance = [float(v) for v in covariance]
+        msg.pose.pose.orientation.w = 1.0
+        msg.pose.covariance[0] = -1.0
+        return msg
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in estimate.position)
+    q.x, q.y, q.z, q.w = estimate.orientation
+    msg.pose.covariance = [float(v) for v in estimate.covariance.ravel()]
     return msg
 
 
@@ -97,8 +94,8 @@ class FiducialNode(ComposableNode):
         self.pending: Image | None = None  # the newest image that came before any CameraInfo
         self.last_ns: int | None = None
         self.last_out: PoseWithCovarianceStamped | None = None
-        self.frames = 0  # images answered (re-sends not counted)
-        self.estimates = 0  # of them, answered with a pose (the others with "no fix")
+        self.frames = 0  # images estimated from
+        self.estimates = 0  # poses published (re-sends not counted)
         self.pub = self.create_publisher(PoseWithCovarianceStamped, POSE_TOPIC, contract.PUBLISHED)
         image, info = contract.CAMERA_IMAGE, contract.CAMERA_INFO
         self.create_subscription(image.msg_type, image.name, self._on_image, image.qos)
@@ -128,17 +125,16 @@ class FiducialNode(ComposableNode):
             if stamp_ns == self.last_ns and self.last_out is not None:
                 self.pub.publish(self.last_out)  # a re-sent frame: the same answer
             return
+        estimate = None
         if msg.encoding != "rgb8":
             self.log.warn("bad-image", f"image rejected: encoding {msg.encoding!r}, expected 'rgb8'")
-            return
-        try:
-            estimate = self.estimator.estimate(conversions.image_pixels(msg), self.k)
-        except (MessageError, EstimatorError) as exc:
-            self.log.warn("bad-image", f"image rejected: {exc}")
-            return
+        else:
+            try:
+                estimate = self.estimator.estimate(conversions.image_pixels(msg), self.k)
+            except (MessageError, EstimatorError) as exc:
+                self.log.warn("bad-image", f"image rejected: {exc}")
         self.frames += 1
-        if estimate is not None:
-            self.estimates += 1
+        self.estimates += estimate is not None
         self.last_ns, self.last_out = stamp_ns, pose_msg(stamp_ns, estimate)
         self.pub.publish(self.last_out)
 
