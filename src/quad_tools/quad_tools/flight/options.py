@@ -113,14 +113,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--world",
         default="empty",
         metavar="NAME|PATH",
-        help="static world in config/worlds/: empty (default: the bare ground) or checkerboard (textured, objects)",
+        help="static world in config/worlds/: empty (default: the bare ground), checkerboard (textured, objects) "
+        "or fiducials (checkerboard with AprilTags on a landing pad and boxes)",
     )
     parser.add_argument(
         "--sensors",
         default="ideal",
         metavar="NAME|PATH",
         help="sensor suite in config/sensors/: ideal (default), adis16448 (IMU noise, GPS, barometer) "
-        "or camera (ideal plus a 30 Hz colour and depth camera)",
+        "camera (ideal plus a 30 Hz colour and depth camera, forward and 20 deg down) or camera_down (the same, "
+        "looking straight down)",
     )
     parser.add_argument(
         "--camera-renderer",
