@@ -1,7 +1,7 @@
 """The camera's render worker in real flights: the reference's frames, and no process left on any way out.
 
-test_camera.py checks the frames of the default flight (one worker) against the poses of
-their stamps; here the same flight in process (--camera-workers 0, the reference) must give
+test_camera.py checks the frames of the default flight (in process, the reference) against
+the poses of their stamps; here the same flight with a worker (--camera-workers 1) must give
 the same frames, and the worker must be gone after a normal end, Ctrl-C, and its own death.
 """
 
@@ -110,7 +110,8 @@ def publication_delays_ms(bag: Path) -> dict[int, float]:
 def test_the_worker_flies_the_reference_frames_a_fixed_delay_later_and_is_gone_after_the_end(tmp_path: Path) -> None:
     mark = uuid.uuid4().hex
     runs = {}
-    for name, extra in (("reference", ("--camera-workers", "0")), ("worker", ()), ("again", ())):
+    one = ("--camera-workers", "1")
+    for name, extra in (("reference", ()), ("worker", one), ("again", one)):
         proc = start(tmp_path / name, mark, "--duration", "0.5", *extra)
         try:
             _, err = proc.communicate(timeout=600)
@@ -134,7 +135,7 @@ def test_the_worker_flies_the_reference_frames_a_fixed_delay_later_and_is_gone_a
 
 def test_ctrl_c_stops_the_render_worker(tmp_path: Path) -> None:
     mark = uuid.uuid4().hex
-    proc = start(tmp_path, mark, "--duration", "600")
+    proc = start(tmp_path, mark, "--duration", "600", "--camera-workers", "1")
     try:
         wait_for_worker(proc, mark)
         time.sleep(1.0)  # flying, frames in flight
@@ -149,7 +150,7 @@ def test_ctrl_c_stops_the_render_worker(tmp_path: Path) -> None:
 
 def test_a_render_worker_that_dies_ends_the_flight_with_one_line(tmp_path: Path) -> None:
     mark = uuid.uuid4().hex
-    proc = start(tmp_path, mark, "--duration", "600")
+    proc = start(tmp_path, mark, "--duration", "600", "--camera-workers", "2")
     try:
         pid = wait_for_worker(proc, mark)
         time.sleep(1.0)
@@ -171,7 +172,11 @@ def test_camera_flights_in_one_process_leave_no_worker_thread_or_descriptor(tmp_
     from quad_tools.campaign.spec import Sweep
 
     sweep = Sweep(
-        scenario="paper", duration=0.1, fly={"sensors": "camera", "world": "checkerboard"}, grid={}, seeds=[0, 1, 2, 3]
+        scenario="paper",
+        duration=0.1,
+        fly={"sensors": "camera", "world": "checkerboard", "camera-workers": 1},
+        grid={},
+        seeds=[0, 1, 2, 3],
     )
     domain = os.environ.get("ROS_DOMAIN_ID")
     samples = []

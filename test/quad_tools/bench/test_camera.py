@@ -296,7 +296,7 @@ def test_the_camera_target_is_the_default_flights_ratio() -> None:
     """Issue 22's row of the Targets table, from the camera section."""
     target = bench.camera_target(hand_made_section(images=[1]), measure)
     assert target is not None
-    assert target["name"] == "the camera (30 Hz 320x240, one render worker, the default)"
+    assert target["name"] == "the camera (30 Hz 320x240, one render worker)"
     assert (target["ratio"]["median"], target["limit"], target["met"]) == (5.0, 5.0, True)
     assert target["absolute"] == "800 us / 160 us"  # 1600 - 800 us per step with it, beside the physics step
     assert bench.camera_target(None, measure) is None

@@ -77,7 +77,7 @@ def test_bad_combinations(tmp_path: Path, argv: list[str], match: str) -> None:
         plan(tmp_path, "--scenario", "hold", *argv)
 
 
-@pytest.mark.parametrize(("workers", "delay"), [(None, 16), ("0", 0), ("2", 33)])
+@pytest.mark.parametrize(("workers", "delay"), [(None, 0), ("1", 16), ("2", 33)])
 def test_fusion_waits_for_a_frame_as_late_as_the_simulator_publishes_it(
     tmp_path: Path, workers: str | None, delay: int
 ) -> None:
@@ -91,7 +91,7 @@ def test_fusion_waits_for_a_frame_as_late_as_the_simulator_publishes_it(
     )
     specs = {s.name: s for s in p.specs}
     assert specs["fusion_node"].parameters["frame_delay_steps"] == delay
-    assert specs["sim_node"].parameters["camera_workers"] == (1 if workers is None else int(workers))
+    assert specs["sim_node"].parameters["camera_workers"] == (0 if workers is None else int(workers))
 
 
 def test_without_a_camera_no_frame_is_late(tmp_path: Path) -> None:

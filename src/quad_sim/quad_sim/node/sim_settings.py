@@ -130,7 +130,7 @@ PARAMETERS: dict[str, Param] = {
         "tiny", "renderer of the suite's camera: tiny (PyBullet's CPU TinyRenderer) or egl (OpenGL via libEGL)"
     ),
     "camera_workers": Param(
-        1,
+        0,
         "processes that render the camera while the physics steps (0: on the physics client, each frame "
         "published on its own step; W: frames published a fixed number of steps later, world/cameras.py)",
     ),

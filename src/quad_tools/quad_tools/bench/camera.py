@@ -56,8 +56,9 @@ PHYSICS_DT = 1e-3  # s, the simulator's
 SENSOR_PERIOD_NS = 2_000_000  # fly's 500 Hz sensor step
 
 # The flights compared, all in the same world; the default layout, recorder on. "camera on" is
-# the default flight (one render worker); the others render in process (the reference, each
-# frame on its own step) and in two workers.
+# the flight with one render worker; the others render in process (the default and the
+# reference, each frame on its own step) and in two workers. Each says its workers itself, so
+# the figures do not change meaning with the default.
 CAMERA_OFF = "camera off"
 CAMERA_IN_PROCESS = "camera on, in process"
 CAMERA_ON = "camera on"
@@ -66,12 +67,12 @@ _ON = ("--sensors", CAMERA_SUITE, "--world", WORLD)
 FLIGHTS: dict[str, tuple[str, ...]] = {
     CAMERA_OFF: ("--world", WORLD),
     CAMERA_IN_PROCESS: (*_ON, "--camera-workers", "0"),
-    CAMERA_ON: _ON,
+    CAMERA_ON: (*_ON, "--camera-workers", "1"),
     CAMERA_TWO_WORKERS: (*_ON, "--camera-workers", "2"),
 }
 CAMERA_FLIGHTS = (CAMERA_IN_PROCESS, CAMERA_ON, CAMERA_TWO_WORKERS)
 WORKERS = {CAMERA_IN_PROCESS: 0, CAMERA_ON: 1, CAMERA_TWO_WORKERS: 2}  # render processes of each
-TARGET = 5.0  # issue 22: the default camera's cost per control step, in physics steps, at most
+TARGET = 5.0  # issue 22: the camera's cost per control step with one render worker, in physics steps, at most
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"  # what the bag holds of the camera's frames (colour and depth)
 

@@ -276,7 +276,7 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         "",
         f"The paper's test in the {camera['world']} world, {flight['duration']:g} s of sim time, default layout, "
         f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera on the flight's "
-        "default renderer): in process (`--camera-workers 0`), with one render worker (the default) and "
+        "default renderer): in process (`--camera-workers 0`, the default), with one render worker and "
         "with two; a frame is published a fixed number of steps after the step it shows, and stamped with "
         "that step. The flights go one after the other in each repeat (the order alternates), with the "
         "physics step measured alone just before them:",

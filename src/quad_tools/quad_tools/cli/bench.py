@@ -201,7 +201,7 @@ def camera_target(camera: dict[str, Any] | None, core: Any) -> dict[str, Any] | 
     cost = flight["camera on"]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
     target = core.Target(
         f"the camera ({flight['camera']['rate']:g} Hz {flight['camera']['width']}x{flight['camera']['height']}, "
-        "one render worker, the default)",
+        "one render worker)",
         core.Stat(**ratio),
         flight["target"],
         "the camera's wall time per control step (flight with it minus without) / one physics step",

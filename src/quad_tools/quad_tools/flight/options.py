@@ -144,10 +144,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--camera-workers",
         type=_camera_workers,
-        default=1,
+        default=0,
         metavar="N",
-        help="processes that render the camera while the physics steps (default 1: each frame is published a "
-        "fixed number of steps after the step it shows, 16 at 30 Hz; 0: in the simulator, on its own step)",
+        help="processes that render the camera while the physics steps (default 0: in the simulator, each frame "
+        "on its own step; N: each frame is published a fixed number of steps after the step it shows, 16 at "
+        "30 Hz with 1; worth it with free cores)",
     )
     parser.add_argument(
         "--gyro-noise", type=_non_negative_float, default=0.0, metavar="STD", help="white gyro noise, rad/s (0)"
