@@ -12,14 +12,13 @@ frame a step of its own, so none is skipped or sent twice.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import Protocol
 
 import numpy as np
 
+from quad_msgs_bridge.frame_steps import FrameSteps
 from quad_sim.errors import SimConfigError
 
 from .camera import CameraInfo, Renderer
@@ -68,13 +67,13 @@ class FrameSchedule:
             raise SimConfigError(f"sensor_period_ns must be > 0, got {sensor_period_ns}")
         check_camera_rate(rate, 1e9 / sensor_period_ns)
         self.period_ns = sensor_period_ns
-        # Sensor steps per frame, exactly: the float rate as the fraction it is.
-        self._steps_per_frame = Fraction(10**9) / (Fraction(rate) * sensor_period_ns)
+        # The contract's rule, the one fusion_node waits by (quad_msgs_bridge.frame_steps).
+        self._steps = FrameSteps(rate, sensor_period_ns)
         self._next = 0  # the frame to send next
 
     def step_of(self, k: int) -> int:
         """The sensor step (index) frame k goes out on: k / rate rounded to the nearest step."""
-        return math.floor(k * self._steps_per_frame + Fraction(1, 2))
+        return self._steps.step_of(k)
 
     def due(self, stamp_ns: int) -> bool:
         """Whether the step stamped ``stamp_ns`` carries the next frame; each frame is due once."""
