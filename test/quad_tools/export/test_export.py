@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from bagsupport import read_mcap
 from PIL import Image
 from synthetic_camera_bag import CameraSpec, camera_messages, colour_of, depth_of, write_bag
 from synthetic_pose_bag import STEP_NS, PoseBagSpec, estimate_of, pose_messages, truth_at
@@ -93,9 +94,14 @@ def test_tum_without_a_camera_writes_the_body_only(plain_run: Path) -> None:
 def test_euroc_layout_read_back_independently(camera_run: Path) -> None:
     assert main(["export", str(camera_run), "--format", "euroc"]) == 0
     mav = camera_run / "export" / "euroc" / "mav0"
+    # The bag as the independent mcap reader sees it: the stamps and counts the export must match.
+    back = read_mcap(next((camera_run / "bag").glob("*.mcap")), decode=("/camera/image_raw", "/imu/data_raw"))
+    frame_stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in back.decoded["/camera/image_raw"]]
+    assert frame_stamps == CAMERA.stamps.tolist()
     cam = pd.read_csv(mav / "cam0" / "data.csv")
     assert list(cam.columns) == ["#timestamp [ns]", "filename"]
-    assert cam["#timestamp [ns]"].tolist() == CAMERA.stamps.tolist()
+    assert cam["#timestamp [ns]"].tolist() == frame_stamps
+    assert len(list((mav / "cam0" / "data").iterdir())) == back.counts["/camera/image_raw"]
     for k, (stamp, name) in enumerate(zip(cam["#timestamp [ns]"], cam["filename"], strict=True)):
         assert name == f"{stamp}.png"
         with Image.open(mav / "cam0" / "data" / name) as img:
@@ -109,7 +115,10 @@ def test_euroc_layout_read_back_independently(camera_run: Path) -> None:
     assert mm[0].tolist() == [0] * CAMERA.width  # +inf: no return
     assert mm[1:] == pytest.approx(np.rint(expected[1:] * DEPTH_SCALE), abs=0)
     imu = pd.read_csv(mav / "imu0" / "data.csv")
-    assert imu.shape == (round(POSES.duration * 1e9 / STEP_NS) + 1, 7)
+    assert imu.shape == (back.counts["/imu/data_raw"], 7)
+    assert imu["#timestamp [ns]"].tolist() == [
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in back.decoded["/imu/data_raw"]
+    ]
     assert set(CAMERA.stamps.tolist()) <= set(imu["#timestamp [ns]"].tolist())  # an IMU sample at every frame
     assert imu.iloc[0, 3] == pytest.approx(0.5) and imu.iloc[0, 6] == pytest.approx(9.81)
     state = pd.read_csv(mav / "state_groundtruth_estimate0" / "data.csv")

@@ -1,8 +1,8 @@
 """``quadsim eval RUN --estimate TOPIC``: an estimate in a run's bag scored against the ground truth.
 
 APE and RPE as evo defines them (quad_tools/trajectory, docs/localisation.md); the figures go
-to the terminal, into summary.json beside the bag (``localisation``, one entry per topic,
-which campaign rows flatten) and into RUN/eval/: the estimate and its associated ground truth
+to the terminal, into summary.json beside the bag (``localisation``, one entry per topic)
+and into RUN/eval/: the estimate and its associated ground truth
 as TUM files (as recorded, aligned as scored) and a figure.
 """
 
