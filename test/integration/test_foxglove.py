@@ -185,9 +185,15 @@ def test_a_client_joining_mid_flight_gets_the_bags_odometry_on_sim_time(
     assert watched.joined_at >= JOIN_AT
     odoms = watched.frames["/odom"]
     stamps = [stamp_ns(deserialize_message(f.data, Odometry).header.stamp) for f in odoms]
-    assert stamps[0] >= JOIN_AT
+    # Well after the start, not the run from step 0. Not always after JOIN_AT itself: /clock and
+    # odom reach the bridge through two readers, and on a loaded machine odom lags (the first
+    # came 0.95 s, 25 steps, behind the 1 s the client joined at, with two suites at once).
+    assert stamps[0] >= JOIN_AT // 2
     assert stamps[-1] == int(float(DURATION) * 1e9)
-    assert stamps == sorted(set(stamps))  # in order and once each (a slow client may miss some)
+    # In order (a slow client may miss some). A stamp may come twice: lockstep re-sends the step it
+    # waits on every 0.1 s of wall time, and on a loaded machine a step can wait that long (two
+    # suites at once here: 7 of 2000 came twice). A re-send is the same message, checked below.
+    assert stamps == sorted(stamps)
     for frame, stamp in zip(odoms, stamps, strict=True):
         odom = deserialize_message(frame.data, Odometry)
         assert odom.pose.pose.position.z == z_at[stamp], stamp
