@@ -10,9 +10,11 @@ from pathlib import Path
 
 import pytest
 from bagsupport import topic_digests
-from rosharness import fresh_domain
+from clockwatch import ClockWatcher
+from rosharness import RosHarness, fresh_domain, wait_for
 
 pytestmark = pytest.mark.integration
+
 
 QUADSIM = str(Path(sys.executable).with_name("quadsim"))
 
@@ -46,18 +48,23 @@ def test_every_layout_gives_the_same_messages_byte_for_byte(tmp_path: Path) -> N
     assert intra["steps"] == over_dds["steps"] == isolated["steps"] == 2 * 500 + 1
 
 
-def test_ctrl_c_stops_a_composed_run_and_keeps_every_message(tmp_path: Path) -> None:
+def test_ctrl_c_stops_a_composed_run_and_keeps_every_message(tmp_path: Path, ros: RosHarness) -> None:
     import ast
     import signal
-    import time
 
     from bagsupport import read_mcap
     from flyprocs import FlyRun, tagged
 
+    # Interrupted once it is flying, however long the start took (clockwatch.py says why).
+    watcher = ros.add(ClockWatcher)
     run = FlyRun(tmp_path, ("--composed", "--duration", "30", "--no-plot")).start()
     try:
-        time.sleep(6.0)  # start-up is 1-2 s: the run is well under way
-        assert run.proc.poll() is None, run.proc.communicate()
+
+        def flying() -> bool:
+            assert run.proc.poll() is None, run.proc.communicate()
+            return watcher.latest_ns >= 2_000_000_000  # type: ignore[attr-defined]
+
+        wait_for(flying, timeout=300, what="the composed flight to reach 2 s of sim time")
         run.proc.send_signal(signal.SIGINT)
         assert run.wait(120) == 130, run.stderr
     finally:

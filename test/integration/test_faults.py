@@ -16,17 +16,26 @@ from pathlib import Path
 
 import pytest
 from bagsupport import read_mcap
+from clockwatch import ClockWatcher
 from flyprocs import FlyRun, tagged
-from rosharness import wait_for
+from rosharness import RosHarness, wait_for
 
 pytestmark = pytest.mark.integration
 
 GUARD = 300.0  # s: hang guard of one run
 
 
+class Runs(list[FlyRun]):
+    """The runs a test started, and a reader of their /clock (clockwatch.py): when each is flying."""
+
+    def __init__(self, clock: ClockWatcher) -> None:
+        super().__init__()
+        self.clock = clock
+
+
 @pytest.fixture
-def runs() -> Iterator[list[FlyRun]]:
-    started: list[FlyRun] = []
+def runs(ros: RosHarness) -> Iterator[Runs]:
+    started = Runs(ros.add(ClockWatcher))  # type: ignore[arg-type]
     try:
         yield started
     finally:
@@ -34,21 +43,23 @@ def runs() -> Iterator[list[FlyRun]]:
             run.kill_all()
 
 
-def start(runs: list[FlyRun], out: Path, *args: str) -> FlyRun:
+def start(runs: Runs, out: Path, *args: str) -> FlyRun:
     # One process per node: a fault here is a process that stalls, dies or is interrupted.
     run = FlyRun(out, ("--isolated", *args)).start()
     runs.append(run)
     return run
 
 
-def flying(run: FlyRun, wall_seconds: float) -> None:
-    """Wait until the simulator is up, then let the run go on for ``wall_seconds``: when the fault comes."""
+def flying(runs: Runs, run: FlyRun, wall_seconds: float) -> None:
+    """Wait until the run is stepping, then let it go on for ``wall_seconds``: when the fault comes.
+
+    Stepping, not started: a loaded machine once held step 0 for seconds (clockwatch.py)."""
 
     def up() -> bool:
         assert run.proc.poll() is None, run.proc.communicate()
-        return "lockstep" in run.sim_log()
+        return runs.clock.latest_ns > 0
 
-    wait_for(up, timeout=GUARD, what="the simulator to start")
+    wait_for(up, timeout=GUARD, what="the simulator to step")
     time.sleep(wall_seconds)
     assert run.proc.poll() is None, run.proc.communicate()
 
@@ -74,9 +85,9 @@ def stall(run: FlyRun, module: str) -> None:
 TIMEOUT = ("--lockstep-timeout", "2")
 
 
-def test_a_stalled_controller_stops_the_run_and_is_named(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_a_stalled_controller_stops_the_run_and_is_named(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot", *TIMEOUT)
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     stall(run, "quad_controller.pid_node")
     assert run.wait(GUARD) == 3, run.stderr
     assert "pid_node stopped answering" in run.stderr
@@ -93,9 +104,9 @@ def test_a_stalled_controller_stops_the_run_and_is_named(runs: list[FlyRun], tmp
     assert_nothing_left(run)
 
 
-def test_a_stalled_setpoint_source_is_named_not_the_pid_behind_it(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_a_stalled_setpoint_source_is_named_not_the_pid_behind_it(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot", "--no-record", *TIMEOUT)
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     stall(run, "quad_controller.setpoint_node")
     assert run.wait(GUARD) == 3, run.stderr
     assert "setpoint_node stopped answering" in run.stderr
@@ -104,11 +115,9 @@ def test_a_stalled_setpoint_source_is_named_not_the_pid_behind_it(runs: list[Fly
 
 
 @pytest.mark.parametrize("node", ["trajectory_node", "position_node"])
-def test_a_missions_stalled_node_is_named_not_the_nodes_behind_it(
-    runs: list[FlyRun], tmp_path: Path, node: str
-) -> None:
+def test_a_missions_stalled_node_is_named_not_the_nodes_behind_it(runs: Runs, tmp_path: Path, node: str) -> None:
     run = start(runs, tmp_path, "--scenario", "circle", "--duration", "30", "--no-plot", "--no-record", *TIMEOUT)
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     stall(run, f"quad_controller.{node}")
     assert run.wait(GUARD) == 3, run.stderr
     assert f"{node} stopped answering" in run.stderr
@@ -117,9 +126,9 @@ def test_a_missions_stalled_node_is_named_not_the_nodes_behind_it(
     assert_nothing_left(run)
 
 
-def test_motors_off_after_a_stall_ends_in_a_crash(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_motors_off_after_a_stall_ends_in_a_crash(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot", "--on-timeout", "motors_off", *TIMEOUT)
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     stall(run, "quad_controller.pid_node")
     assert run.wait(GUARD) == 4, run.stderr
     summary = run.summary()
@@ -135,12 +144,12 @@ def test_motors_off_after_a_stall_ends_in_a_crash(runs: list[FlyRun], tmp_path: 
     assert_nothing_left(run)
 
 
-def test_hold_after_a_stall_flies_on_to_the_end_and_says_so(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_hold_after_a_stall_flies_on_to_the_end_and_says_so(runs: Runs, tmp_path: Path) -> None:
     # Hover, not the paper's doublet: holding a command from the middle of a roll manoeuvre
     # flips the vehicle (measured: 0.9 s after a hold at 1.67 s), which is physics, not this test.
     args = ("--scenario", "hover", "--duration", "4", "--no-plot", "--on-timeout", "hold", *TIMEOUT)
     run = start(runs, tmp_path, *args)
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     stall(run, "quad_controller.pid_node")
     assert run.wait(GUARD) == 3, run.stderr
     assert "the run went on with on_timeout=hold" in run.stderr
@@ -153,9 +162,9 @@ def test_hold_after_a_stall_flies_on_to_the_end_and_says_so(runs: list[FlyRun], 
     assert_nothing_left(run)
 
 
-def test_the_simulator_dying_stops_everything_cleanly(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_the_simulator_dying_stops_everything_cleanly(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot")
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     pid = run.node_pid("quad_sim.node.sim_node")
     assert pid is not None
     os.kill(pid, signal.SIGKILL)
@@ -171,7 +180,7 @@ def test_the_simulator_dying_stops_everything_cleanly(runs: list[FlyRun], tmp_pa
 
 
 @pytest.mark.parametrize("after", [0.2, 0.8, 1.5])
-def test_ctrl_c_during_start_up(runs: list[FlyRun], tmp_path: Path, after: float) -> None:
+def test_ctrl_c_during_start_up(runs: Runs, tmp_path: Path, after: float) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot")
     time.sleep(after)  # importing, starting the nodes, waiting for them: what is reached varies, the result not
     run.proc.send_signal(signal.SIGINT)
@@ -183,9 +192,9 @@ def test_ctrl_c_during_start_up(runs: list[FlyRun], tmp_path: Path, after: float
     assert_nothing_left(run)
 
 
-def test_ctrl_c_mid_run_keeps_every_message_published(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_ctrl_c_mid_run_keeps_every_message_published(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot")
-    flying(run, 3.0)
+    flying(runs, run, 3.0)
     run.proc.send_signal(signal.SIGINT)
     assert run.wait(GUARD) == 130, run.stderr
     assert "interrupted" in run.stderr
@@ -195,7 +204,7 @@ def test_ctrl_c_mid_run_keeps_every_message_published(runs: list[FlyRun], tmp_pa
     assert_nothing_left(run)
 
 
-def test_ctrl_c_during_shutdown(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_ctrl_c_during_shutdown(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "1")  # with the figures: the longest shutdown
     wait_for(lambda: "reached 1.000 s" in run.sim_log(), timeout=GUARD, what="the simulator to finish")
     run.proc.send_signal(signal.SIGINT)
@@ -206,9 +215,9 @@ def test_ctrl_c_during_shutdown(runs: list[FlyRun], tmp_path: Path) -> None:
     assert_nothing_left(run)
 
 
-def test_killing_fly_leaves_no_orphans(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_killing_fly_leaves_no_orphans(runs: Runs, tmp_path: Path) -> None:
     run = start(runs, tmp_path, "--duration", "30", "--no-plot")
-    flying(run, 2.0)
+    flying(runs, run, 2.0)
     nodes = {pid for pid, cmd in tagged(run.tag).items() if " -m quad_" in cmd}
     assert len(nodes) == 4, tagged(run.tag)
     run.proc.kill()  # SIGKILL: fly cannot stop anything itself
@@ -217,7 +226,7 @@ def test_killing_fly_leaves_no_orphans(runs: list[FlyRun], tmp_path: Path) -> No
     assert_nothing_left(run)
 
 
-def test_a_start_up_that_cannot_complete_ends_fly_with_its_status(runs: list[FlyRun], tmp_path: Path) -> None:
+def test_a_start_up_that_cannot_complete_ends_fly_with_its_status(runs: Runs, tmp_path: Path) -> None:
     """A node that never subscribes (SIGSTOPped before its Python is up): fly ends, names it, keeps a summary."""
     run = start(runs, tmp_path, "--duration", "5", "--no-plot", "--startup-timeout", "3")
     started = time.monotonic()
