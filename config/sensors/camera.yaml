@@ -45,3 +45,7 @@ camera:
   far: {value: 50.0, unit: m}
   mount_position: {value: [0.1, 0.0, -0.02], unit: m}
   mount_rpy: {value: [0.0, 20.0, 0.0], unit: deg}
+  # Image noise, white per pixel and frame: colour in 8-bit levels, depth (m) the std dev at 1 m,
+  # growing with the range squared. 0: the rendered pixels as they are.
+  colour_noise: {value: 0.0, unit: levels}
+  depth_noise: {value: 0.0, unit: m}

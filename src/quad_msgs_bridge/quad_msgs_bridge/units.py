@@ -35,6 +35,8 @@ DIMENSIONS: dict[str, dict[str, float]] = {
     "pressure": {"Pa": 1.0, "hPa": 100.0, "mbar": 100.0, "kPa": 1e3},
     # Image sizes (config/sensors camera): a count, not SI, but annotated so a file says what it means.
     "pixel_count": {"pixels": 1.0, "px": 1.0},
+    # Image noise (config/sensors camera): a standard deviation in 8-bit grey levels (digital numbers).
+    "grey_levels": {"levels": 1.0, "DN": 1.0},
     # Sensor noise (config/sensors): densities and random walks per sqrt(Hz).
     "gyro_noise_density": {
         "rad/s/sqrt(Hz)": 1.0,

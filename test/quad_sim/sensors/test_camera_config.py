@@ -43,6 +43,7 @@ def test_the_camera_suite_loads() -> None:
     assert (cam.near, cam.far) == (0.05, 50.0)
     assert cam.mount_position == (0.1, 0.0, -0.02)
     assert cam.mount_rpy == pytest.approx((0.0, math.radians(20.0), 0.0))
+    assert (cam.colour_noise, cam.depth_noise) == (0.0, 0.0)  # the bundled camera draws no noise
     # The rest is the ideal suite.
     ideal = load_sensors("ideal")
     assert (cfg.imu, cfg.gps, cfg.baro) == (ideal.imu, ideal.gps, ideal.baro)
@@ -68,6 +69,19 @@ def test_default_mount_looks_forward_and_down() -> None:
 
 
 BAD_CASES = [
+    pytest.param(
+        variant("colour_noise", -2.0, "levels"),
+        r"camera\.colour_noise = -2 levels is out of range",
+        id="colour-noise-neg",
+    ),
+    pytest.param(
+        variant("colour_noise", 2.0, "percent"),
+        r"camera\.colour_noise: unit .percent. is not a grey_levels unit \(allowed: DN, levels\)",
+        id="colour-noise-unit",
+    ),
+    pytest.param(
+        variant("depth_noise", -1.0, "mm"), r"camera\.depth_noise = -0\.001 m is out of range", id="depth-neg"
+    ),
     pytest.param(
         variant("width", 0, "pixels"), r"camera\.width = 0 pixels is out of range \(allowed: an integer", id="w0"
     ),
@@ -150,6 +164,14 @@ def test_bad_camera_values_are_refused_with_file_and_key(tmp_path: Path, data: A
         ({"near": 0.0}, r"^near = 0 m is out of range"),
         ({"rate": -30.0}, r"^rate = -30 Hz is out of range"),
         ({"mount_position": (0.0, math.nan, 0.0)}, r"^mount_position = \[0\.0, nan, 0\.0\] m is out of range"),
+        (
+            {"colour_noise": -1.0},
+            r"^colour_noise = -1 levels is out of range \(allowed: finite, in \[0, 255\] levels\)",
+        ),
+        ({"colour_noise": 256.0}, r"^colour_noise = 256 levels is out of range"),
+        ({"colour_noise": math.nan}, r"^colour_noise = nan levels is out of range"),
+        ({"depth_noise": -0.01}, r"^depth_noise = -0.01 m is out of range \(allowed: finite, >= 0 m\)"),
+        ({"depth_noise": math.inf}, r"^depth_noise = inf m is out of range"),
         (
             {"mount_rpy": (0.0, 0.0)},
             r"^mount_rpy = \[0\.0, 0\.0\] rad is out of range \(allowed: three finite numbers\)",

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -9,6 +12,7 @@ from quad_sim.errors import SimConfigError
 from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_config import CameraParams
 from quad_sim.sensors.camera_sensor import CameraSensor
+from quad_sim.sensors.image_noise import image_noises
 from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderError, RenderJob, View
 from quad_sim.state import RigidBodyState
 from quad_sim.world.cameras import MAX_WORKERS, CameraPipeline, check_workers, delay_steps
@@ -169,8 +173,46 @@ def test_a_run_whose_first_frame_is_late_keeps_every_frames_delay() -> None:
     assert all(pub == stamp + d for pub, stamp in out)
 
 
+def noisy_frames(workers: int, seed: int) -> dict[int, bytes]:
+    """stamp tick -> the published colour bytes, of a camera with image noise over 200 steps."""
+    log: list[tuple[str, int, int]] = []
+    clock = [0]
+    camera = FakeCamera()
+    camera.params = dataclasses.replace(camera.params, colour_noise=6.0)
+    renderers: list[Any] = [Recording(log, w, clock) for w in range(max(workers, 1))]
+    pipeline = CameraPipeline(
+        [CameraSensor(camera, TICK_NS)],
+        renderers,
+        delay_steps=delay_steps(30.0, TICK_NS, workers),
+        sensor_period_ns=TICK_NS,
+        noises=image_noises([camera.params], seed),
+    )
+    out = {}
+    for tick in range(201):
+        clock[0] = tick
+        for _, f in pipeline.step(tick * TICK_NS, [state(tick / 1000)]):
+            out[f.stamp_ns // TICK_NS] = f.rgb.tobytes()
+    out |= {f.stamp_ns // TICK_NS: f.rgb.tobytes() for _, f in pipeline.drain()}
+    return out
+
+
+def test_image_noise_is_drawn_in_frame_order_so_it_is_the_same_whatever_the_delay() -> None:
+    reference = noisy_frames(0, seed=4)
+    assert len(reference) == len(frame_ticks(200))
+    assert noisy_frames(1, seed=4) == reference == noisy_frames(2, seed=4)
+    assert noisy_frames(0, seed=5) != reference
+    # It is noise on the rendered frame: each frame's bytes stay near the state it was drawn from.
+    for tick, data in reference.items():
+        values = np.frombuffer(data, np.uint8).astype(float)
+        assert abs(values.mean() - tick % 256) < 4 * 6.0
+
+
 def test_the_pipeline_refuses_what_it_cannot_schedule() -> None:
     cameras = [CameraSensor(FakeCamera(), TICK_NS)]
+    with pytest.raises(SimConfigError, match="camera pipeline: 2 image noises for 1 vehicles"):
+        CameraPipeline(
+            cameras, [InProcessRenderer([FakeCamera()])], delay_steps=0, sensor_period_ns=TICK_NS, noises=[None, None]
+        )
     with pytest.raises(SimConfigError, match="camera pipeline: no renderer"):
         CameraPipeline(cameras, [], delay_steps=0, sensor_period_ns=TICK_NS)
     with pytest.raises(SimConfigError, match="delay_steps must be >= 0, got -1"):

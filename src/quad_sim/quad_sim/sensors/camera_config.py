@@ -27,6 +27,8 @@ MAX_PIXELS_PER_SIDE = 8192
 # camera, down (docs/design.md sec. 3).
 DEFAULT_MOUNT_POSITION: Vec3 = (0.1, 0.0, -0.02)
 DEFAULT_MOUNT_RPY: Vec3 = (0.0, math.radians(20.0), 0.0)
+# An 8-bit channel spans 255 levels: noise beyond that is no image any more.
+MAX_COLOUR_NOISE = 255.0
 DEFAULT_SENSOR_RATE = 500.0  # Hz, the simulator's default (quad_sim.world.simulator)
 
 
@@ -70,6 +72,9 @@ class CameraParams:
     far: float = 50.0  # m
     mount_position: Vec3 = DEFAULT_MOUNT_POSITION  # m, in base_link
     mount_rpy: Vec3 = DEFAULT_MOUNT_RPY  # rad
+    # Image noise (sensors/image_noise.py), white, per pixel and frame: 0 leaves the rendered pixels as they are.
+    colour_noise: float = 0.0  # std dev of each colour channel, 8-bit levels
+    depth_noise: float = 0.0  # m: std dev of a depth at 1 m range; it grows with the range squared
 
     def __post_init__(self) -> None:
         _check("rate", self.rate, math.isfinite(self.rate) and self.rate > 0.0, "> 0 Hz, finite", "Hz")
@@ -86,6 +91,10 @@ class CameraParams:
         _check("near", self.near, math.isfinite(self.near) and self.near > 0.0, "finite, > 0 m", "m")
         ok = math.isfinite(self.far) and self.far > self.near
         _check("far", self.far, ok, f"finite, > near = {_shown(float(self.near))} m", "m")
+        ok = math.isfinite(self.colour_noise) and 0.0 <= self.colour_noise <= MAX_COLOUR_NOISE
+        _check("colour_noise", self.colour_noise, ok, f"finite, in [0, {MAX_COLOUR_NOISE:g}] levels", "levels")
+        ok = math.isfinite(self.depth_noise) and self.depth_noise >= 0.0
+        _check("depth_noise", self.depth_noise, ok, "finite, >= 0 m", "m")
         _finite_vec("mount_position", self.mount_position, "m")
         _finite_vec("mount_rpy", self.mount_rpy, "rad")
         object.__setattr__(self, "mount_position", tuple(float(v) for v in self.mount_position))

@@ -224,6 +224,8 @@ _OPTIONAL_SECTIONS: dict[str, dict[str, tuple[str, int]]] = {
         "far": ("length", 1),
         "mount_position": ("length", 3),
         "mount_rpy": ("angle", 3),
+        "colour_noise": ("grey_levels", 1),
+        "depth_noise": ("length", 1),
     },
 }
 _Record = TypeVar("_Record", ImuNoiseParams, GpsParams, BaroParams, CameraParams)

@@ -15,7 +15,9 @@ publishing step the simulator waits for the renderer if it is not done.
   needed again before its frame's step, as when a run's first frame is not on step 0, that
   frame is collected early and still published on its step.)
 
-The end of a run publishes the frames still in flight (``drain``), at its last step.
+The end of a run publishes the frames still in flight (``drain``), at its last step. A camera
+with image noise gets it as its frame is published (sensors/image_noise.py), in frame order, so
+the noise too is the same whatever renders the frames.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy as np
 from quad_msgs_bridge.frame_steps import publication_delay
 from quad_sim.errors import SimConfigError
 from quad_sim.sensors.camera_sensor import CameraFrame, CameraSensor
+from quad_sim.sensors.image_noise import ImageNoise, image_noises
 from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderJob, View, ViewRenderer
 from quad_sim.state import RigidBodyState
 
@@ -70,6 +73,7 @@ class CameraPipeline:
         *,
         delay_steps: int,
         sensor_period_ns: int,
+        noises: Sequence[ImageNoise | None] = (),
     ) -> None:
         if not renderers:
             raise SimConfigError("camera pipeline: no renderer")
@@ -81,6 +85,9 @@ class CameraPipeline:
         self._period_ns = sensor_period_ns
         self._in_flight: deque[_InFlight] = deque()
         self._jobs = 0
+        if noises and len(noises) != len(self._cameras):
+            raise SimConfigError(f"camera pipeline: {len(noises)} image noises for {len(self._cameras)} vehicles")
+        self._noises = list(noises) or [None] * len(self._cameras)
 
     @property
     def delay_steps(self) -> int:
@@ -125,7 +132,10 @@ class CameraPipeline:
         while self._in_flight and (tick is None or self._in_flight[0].publish_tick <= tick):
             job = self._in_flight.popleft()
             views = job.views if job.views is not None else job.renderer.end()
-            out += [(i, CameraFrame(job.stamp_ns, v.rgb, v.depth)) for i, v in zip(job.cameras, views, strict=True)]
+            for i, view in zip(job.cameras, views, strict=True):
+                frame = CameraFrame(job.stamp_ns, view.rgb, view.depth)
+                noise = self._noises[i]
+                out.append((i, frame if noise is None else noise.apply(frame)))
         return out
 
     def close(self) -> None:
@@ -158,4 +168,5 @@ def camera_pipeline(spec: WorldSpec, built: BuiltWorld, workers: int) -> CameraP
 
         renderers = list(open_renderers(spec, workers))
     delay = delay_steps(present[0].source.params.rate, period_ns, workers)
-    return CameraPipeline(built.cameras, renderers, delay_steps=delay, sensor_period_ns=period_ns)
+    noises = image_noises([None if c is None else c.source.params for c in built.cameras], spec.seed)
+    return CameraPipeline(built.cameras, renderers, delay_steps=delay, sensor_period_ns=period_ns, noises=noises)
