@@ -9,33 +9,20 @@ as TUM files (as recorded, aligned as scored) and a figure.
 from __future__ import annotations
 
 import argparse
-import enum
-import json
 from pathlib import Path
 
-from quad_msgs_bridge import contract
-from quad_sim.world.frames import frame_prefix
 from quad_tools.bag.bagdata import topic_name
 from quad_tools.bag.bagfile import bag_dir
-from quad_tools.bag.images import COLOUR, image_topics
-from quad_tools.bag.poses import fixed_transform, read_estimate, read_ground_truth, read_static_frames
 from quad_tools.errors import CliError
 from quad_tools.export.tum import topic_file
 from quad_tools.figures.localisation import write_estimate_figure
 from quad_tools.trajectory.align import Alignment
 from quad_tools.trajectory.associate import DEFAULT_MAX_DIFF_NS
-from quad_tools.trajectory.errors import TrajectoryError
-from quad_tools.trajectory.evaluate import DEFAULT_RPE_DELTA_M, Evaluation, evaluate
-from quad_tools.trajectory.poses import Trajectory
+from quad_tools.trajectory.evaluate import DEFAULT_RPE_DELTA_M, Evaluation
+from quad_tools.trajectory.scoring import Frame, record_in_summary, score
 from quad_tools.trajectory.tum import write_tum
 
 HELP = "score an estimate topic of a run against the ground truth: APE and RPE (evo's definitions), a figure"
-SUMMARY_KEY = "localisation"
-
-
-class Frame(enum.Enum):
-    BODY = "body"
-    CAMERA = "camera"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,37 +72,20 @@ def check_args(args: argparse.Namespace) -> None:
         raise CliError(f"--max-diff must be >= 0 s, got {args.max_diff:g}")
 
 
-def ground_truth(bag: Path, namespace: str, frame: Frame) -> Trajectory:
-    """The reference: base_link at every step, or camera_optical at every step (camera runs only)."""
-    truth = read_ground_truth(bag, namespace).poses
-    if frame is Frame.BODY:
-        return truth
-    if topic_name(namespace, COLOUR) not in image_topics(bag):
-        raise CliError(
-            f"--frame camera needs a run with a camera; the bag {bag} has no {topic_name(namespace, COLOUR)}"
-        )
-    prefix = frame_prefix(namespace)
-    mount = fixed_transform(read_static_frames(bag), prefix + contract.BODY_FRAME, prefix + contract.CAMERA_FRAME)
-    return truth.then(mount)
-
-
 def main(args: argparse.Namespace) -> int:
     check_args(args)
     bag = bag_dir(Path(args.run))
     run = bag.resolve().parent
     topic = topic_name(args.namespace, args.estimate)
-    estimate = read_estimate(bag, topic)
-    reference = ground_truth(bag, args.namespace, Frame(args.frame))
-    try:
-        result = evaluate(
-            reference,
-            estimate,
-            alignment=Alignment(args.align),
-            rpe_delta_m=args.rpe_delta,
-            max_diff_ns=round(args.max_diff * 1e9),
-        )
-    except TrajectoryError as exc:
-        raise CliError(f"{topic}: {exc}") from None
+    estimate, result = score(
+        bag,
+        topic,
+        alignment=Alignment(args.align),
+        frame=Frame(args.frame),
+        namespace=args.namespace,
+        rpe_delta_m=args.rpe_delta,
+        max_diff_ns=round(args.max_diff * 1e9),
+    )
     out = Path(args.out) if args.out else run / "eval"
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -155,18 +125,3 @@ def report_lines(topic: str, result: Evaluation) -> list[str]:
             f"{result.rpe.translation.rmse:.4f} m, rotation rmse {result.rpe.rotation.rmse:.3f} deg"
         )
     return lines
-
-
-def record_in_summary(path: Path, topic: str, result: Evaluation) -> None:
-    """Add (or replace) ``localisation[topic]`` in a run's summary.json, keeping everything else."""
-    try:
-        summary = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise CliError(f"cannot read {path}: {exc}") from None
-    if not isinstance(summary, dict):
-        raise CliError(f"{path} is not a run's summary (not a JSON object)")
-    entries = summary.get(SUMMARY_KEY)
-    entries = entries if isinstance(entries, dict) else {}
-    entries[topic] = result.figures()
-    summary[SUMMARY_KEY] = entries
-    path.write_text(json.dumps(summary, indent=2) + "\n")
