@@ -21,7 +21,7 @@ if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:  # an int 1 when inherited
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 import pytest
-from rosfixtures import own_domain, ros, sim_env  # noqa: F401 - fixtures for every test
+from rosfixtures import context, own_domain, ros, sim_env  # noqa: F401 - fixtures for every test
 from rosharness import fresh_domain
 
 from quad_controller.gains import ControllerGains, default_gains_path, load_gains

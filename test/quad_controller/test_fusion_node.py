@@ -4,14 +4,10 @@ not depend on the order the estimates come in."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from rclpy.context import Context
-from rosharness import fresh_domain
 
 from quad_controller.fusion_node import FusionNode
 from quad_msgs_bridge import conversions
@@ -19,17 +15,6 @@ from quad_msgs_bridge.errors import ConfigError
 
 STEP = 2_000_000
 LEVEL = (0.0, 0.0, 0.0, 1.0)
-
-
-@pytest.fixture
-def context() -> Iterator[Context]:
-    fresh_domain()
-    ctx = Context()
-    rclpy.init(args=[], context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.shutdown(context=ctx)
 
 
 def _node(context: Context, **params: object) -> tuple[FusionNode, list[object]]:

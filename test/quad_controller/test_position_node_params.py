@@ -9,7 +9,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-import rclpy
 from clisim import QUADSIM, quadsim, stop
 from rclpy.context import Context
 from rclpy.parameter import Parameter
@@ -21,17 +20,6 @@ from quad_controller.reference import ReferencePoint
 from quad_controller.trajectory_node import TrajectoryNode
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
-
-
-@pytest.fixture
-def context() -> Iterator[Context]:
-    fresh_domain()
-    ctx = Context()
-    rclpy.init(args=[], context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.shutdown(context=ctx)
 
 
 @pytest.fixture

@@ -4,14 +4,10 @@ each bad start-up parameter in one line."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pybullet as p
 import pytest
-import rclpy
 from rclpy.context import Context
-from rosharness import fresh_domain
 
 from quad_estimators.fiducial_node import POSE_TOPIC, FiducialNode
 from quad_msgs_bridge import contract, conversions
@@ -23,17 +19,6 @@ from quad_sim.sensors.sensor_config import load_sensors
 
 STAMP = 1_234_000_000  # ns
 HOVER = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))  # the paper's start, level
-
-
-@pytest.fixture
-def context() -> Iterator[Context]:
-    fresh_domain()
-    ctx = Context()
-    rclpy.init(args=[], context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.shutdown(context=ctx)
 
 
 @pytest.fixture(scope="module")

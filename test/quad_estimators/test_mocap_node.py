@@ -3,30 +3,15 @@ the truth plus seeded noise, the same answer to a re-sent step; bad parameters a
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
-import rclpy
 from rclpy.context import Context
-from rosharness import fresh_domain
 
 from quad_estimators.mocap_node import MocapNode
 from quad_msgs_bridge import conversions
 from quad_msgs_bridge.errors import ConfigError
 
 STEP = 2_000_000
-
-
-@pytest.fixture
-def context() -> Iterator[Context]:
-    fresh_domain()
-    ctx = Context()
-    rclpy.init(args=[], context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.shutdown(context=ctx)
 
 
 def _node(context: Context, *params: str) -> tuple[MocapNode, list[object]]:

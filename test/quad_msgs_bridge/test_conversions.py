@@ -319,3 +319,14 @@ def test_camera_info_carries_the_pinhole_row_major() -> None:
     )
     assert tuple(msg.k) == k and tuple(msg.p) == p and tuple(msg.d) == (0.0,) * 5
     assert tuple(msg.r) == (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def test_a_no_fix_covariance_says_so_and_a_real_one_does_not() -> None:
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+
+    msg = PoseWithCovarianceStamped()
+    assert not cv.is_no_fix(msg.pose.covariance)  # all zeros: a pose of unknown covariance
+    msg.pose.covariance = cv.no_fix_covariance()
+    assert cv.is_no_fix(msg.pose.covariance)
+    assert list(msg.pose.covariance) == [-1.0] + [0.0] * 35
+    assert not cv.is_no_fix([1e-4] + [0.0] * 35)

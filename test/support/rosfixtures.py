@@ -11,13 +11,27 @@ import os
 from collections.abc import Iterator
 
 import pytest
+import rclpy
 from clisim import quadsim, running_sim
+from rclpy.context import Context
 from rosharness import RosHarness, fresh_domain, held_domain, wait_for
 
 
 @pytest.fixture
 def own_domain() -> int:
     return fresh_domain()
+
+
+@pytest.fixture
+def context() -> Iterator[Context]:
+    """An rclpy context of its own in a fresh domain, for a node driven by hand; shut down after the test."""
+    fresh_domain()
+    ctx = Context()
+    rclpy.init(args=[], context=ctx)
+    try:
+        yield ctx
+    finally:
+        rclpy.shutdown(context=ctx)
 
 
 @pytest.fixture

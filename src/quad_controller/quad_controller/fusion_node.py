@@ -169,9 +169,9 @@ class FusionNode(ComposableNode):
         if self.estimate_type is EstimateType.POSE:
             pose, cov = msg.pose, None
         else:
+            if conversions.is_no_fix(msg.pose.covariance):
+                return stamp, None  # the estimator saw nothing in this frame
             pose, cov = msg.pose.pose, np.asarray(msg.pose.covariance, dtype=float).reshape(6, 6)
-        if cov is not None and cov[0, 0] < 0.0:
-            return stamp, None  # the estimator saw nothing in this frame
         z = np.array([pose.position.x, pose.position.y, pose.position.z])
         r = self.default_covariance if cov is None or not np.any(cov[:3, :3]) else cov[:3, :3]
         return stamp, (z, r)

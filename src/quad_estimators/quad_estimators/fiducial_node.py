@@ -50,7 +50,7 @@ def pose_msg(stamp_ns: int, estimate: PoseEstimate | None) -> PoseWithCovariance
     msg.header.frame_id = contract.WORLD_FRAME
     if estimate is None:
         msg.pose.pose.orientation.w = 1.0
-        msg.pose.covariance[0] = -1.0
+        msg.pose.covariance = conversions.no_fix_covariance()
         return msg
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     p.x, p.y, p.z = (float(v) for v in estimate.position)

@@ -42,9 +42,7 @@ def odometry_msg(stamp_ns: int, estimate: OdometryEstimate | None) -> Odometry:
             stamp_ns=stamp_ns, position=(0.0, 0.0, 0.0), orientation=(0.0, 0.0, 0.0, 1.0),
             linear_velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0),
         )  # fmt: skip
-        cov = np.zeros(36)
-        cov[0] = -1.0
-        out.pose.covariance = cov
+        out.pose.covariance = conversions.no_fix_covariance()
         return out
     out = conversions.odometry_msg(
         stamp_ns=stamp_ns, position=estimate.position, orientation=estimate.orientation,

@@ -40,6 +40,20 @@ Quat = tuple[float, float, float, float]
 
 _isfinite = math.isfinite
 
+# An estimator's answer to a frame in which it saw nothing (contract.ESTIMATE_ODOM's note): the
+# pose covariance with a negative first entry, REP-145's convention for "no estimate".
+NO_FIX_VARIANCE = -1.0
+
+
+def no_fix_covariance() -> list[float]:
+    """The 36 entries of a "no fix" pose covariance: -1 first, 0 elsewhere."""
+    return [NO_FIX_VARIANCE] + [0.0] * 35
+
+
+def is_no_fix(covariance: Sequence[float] | np.ndarray) -> bool:
+    """Whether a pose covariance (36 entries, row-major) says "no fix for this frame"."""
+    return bool(float(covariance[0]) < 0.0)
+
 
 def ns_to_stamp(ns: int) -> Time:
     sec, nanosec = divmod(ns, NS)

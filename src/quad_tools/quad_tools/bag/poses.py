@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from rosbags.rosbag2 import Reader
 
+from quad_msgs_bridge.conversions import is_no_fix
 from quad_tools.errors import CliError
 from quad_tools.trajectory.errors import TrajectoryError
 from quad_tools.trajectory.poses import Trajectory, quaternions_to_matrices, transform
@@ -119,7 +120,7 @@ def read_estimate(bag: Path, topic: str) -> Trajectory:
         reader.close()
     if msgtype != POSE:
         # An estimator's "no fix" answer to a frame (docs/localisation.md): not a pose to score.
-        series = [(s, m) for s, m in series if not float(m.pose.covariance[0]) < 0.0]
+        series = [(s, m) for s, m in series if not is_no_fix(m.pose.covariance)]
         if not series:
             raise CliError(f'{topic} in {bag} holds only "no fix" answers (pose.covariance[0] < 0): nothing to score')
     pose = (lambda m: m.pose) if msgtype == POSE else (lambda m: m.pose.pose)
