@@ -7,11 +7,17 @@ import sys
 from pathlib import Path
 
 import pytest
+from synthetic_pose_bag import PoseBagSpec, write_pose_bag
 
 from quad_controller.gains import default_gains_path, load_gains
 from quad_controller.position_gains import load_position_gains
-from quad_tools.campaign.flights import GAINS, POSITION_GAINS, gains_argv, summary_figures
-from quad_tools.campaign.spec import Point
+from quad_sim.sensors.sensor_config import load_sensors
+from quad_tools.bag.bagfile import RUN_BAG
+from quad_tools.campaign.flights import GAINS, POSITION_GAINS, gains_argv, score_flight, sensors_argv, summary_figures
+from quad_tools.campaign.sensors import SENSORS
+from quad_tools.campaign.spec import Point, Scoring, Sweep
+from quad_tools.trajectory.align import Alignment
+from quad_tools.trajectory.scoring import score
 
 
 def test_a_point_with_position_gains_gets_both_files(tmp_path: Path) -> None:
@@ -103,3 +109,44 @@ def test_outside_ray_a_flight_has_no_node_and_starts_no_cluster() -> None:
     assert flights._node_id() == ""
     ray = sys.modules.get("ray")
     assert ray is None or not ray.is_initialized()  # asking used to start a local Ray (4.5 s, a dozen processes)
+
+
+def scored_run(tmp_path: Path) -> Path:
+    here = tmp_path / "0000_seed=0"
+    write_pose_bag(here / RUN_BAG, PoseBagSpec(duration=4.0, yaw=0.3, offset=(0.2, 0.0, 0.0)))
+    (here / "summary.json").write_text(json.dumps({"status": "ok", "steps": 2001}))
+    return here
+
+
+@pytest.mark.parametrize("record", [False, True])
+def test_a_scored_flight_gets_quadsim_evals_numbers_as_columns(tmp_path: Path, record: bool) -> None:
+    here = scored_run(tmp_path)
+    reference = score(here / RUN_BAG, "/est", alignment=Alignment.SE3)[1].figures()
+    s = Sweep("circle", None, {}, {"roll.kp": [25.0]}, record=record, eval=(Scoring("est", Alignment.SE3),))
+    assert score_flight(s, here) == {}
+    assert json.loads((here / "summary.json").read_text())["localisation"]["/est"] == reference
+    row = summary_figures(here / "summary.json")
+    assert row["/est.ape_translation_rmse_m"] == reference["ape_translation_rmse_m"] > 0.0
+    assert row["/est.rpe_translation_rmse_m"] == reference["rpe_translation_rmse_m"]
+    assert row["/est.alignment"] == "se3" and "/est.alignment_translation_m" not in row  # a list: no column
+    assert (here / RUN_BAG).is_dir() is record  # the bag was kept for scoring only
+
+
+def test_an_estimate_that_cannot_be_scored_is_a_column_saying_why(tmp_path: Path) -> None:
+    here = scored_run(tmp_path)
+    s = Sweep("circle", None, {}, {"roll.kp": [25.0]}, eval=(Scoring("vo/odom"), Scoring("est")))
+    errors = score_flight(s, here)
+    assert list(errors) == ["/vo/odom.eval_error"] and "/vo/odom" in errors["/vo/odom.eval_error"]
+    assert list(json.loads((here / "summary.json").read_text())["localisation"]) == ["/est"]  # the other is scored
+    assert not (here / RUN_BAG).exists()
+    # A flight that left no bag (it never started) says so for each estimate, and is not an exception.
+    assert list(score_flight(s, here)) == ["/vo/odom.eval_error", "/est.eval_error"]
+
+
+def test_a_point_with_a_camera_flies_a_suite_of_its_own(tmp_path: Path) -> None:
+    s = Sweep("circle", None, {"sensors": "camera"}, {"camera.width": [160.0]})
+    point = s.points()[0]
+    argv = s.fly_argv(point) + sensors_argv(s, point, tmp_path)
+    assert argv[-2:] == ["--sensors", str(tmp_path / SENSORS)]  # after the suite's own --sensors: it counts
+    assert load_sensors(tmp_path / SENSORS).camera.width == 160
+    assert sensors_argv(s, Point(0, {"roll.kp": 20.0}, 0), tmp_path / "other") == []

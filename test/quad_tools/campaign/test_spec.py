@@ -11,6 +11,8 @@ from quad_controller.position_gains import PARAMETER_NAMES
 from quad_tools.campaign.spec import CAMPAIGN_NAMES, GAIN_NAMES, POSITION_NAMES, load_sweep, sweep_from_mapping
 from quad_tools.cli.sweep import check_flight, fly_option_names
 from quad_tools.errors import CliError
+from quad_tools.trajectory.align import Alignment
+from quad_tools.trajectory.scoring import Frame
 
 FLY = fly_option_names()
 BASE: dict[str, Any] = {"scenario": "paper", "grid": {"roll.kp": [20, 25, 30], "roll.kd": [4, 6]}}
@@ -55,7 +57,8 @@ def test_a_file_round_trip(tmp_path: Path) -> None:
         (
             {"grid": {"position.kd": [1]}},
             r"grid: unknown gain 'position.kd' \(the pid_node's: .*; the position_node's: "
-            r"position.kp, position.vel_kp, position.vel_ki, position.vel_kd, position.max_speed, position.max_tilt\)$",
+            r"position.kp, position.vel_kp, position.vel_ki, position.vel_kd, position.max_speed, position.max_tilt; "
+            r"the camera's: camera.width, camera.colour_noise, camera.depth_noise\)$",
         ),
         ({"grid": {"position.vel_integral_limit": [1]}}, r"grid: unknown gain 'position.vel_integral_limit'"),
         ({"grid": {"position.kp": [-0.5]}}, r"grid: position.kp: a gain is a finite number >= 0, got -0.5"),
@@ -119,3 +122,109 @@ def test_position_gains_a_flight_could_not_fly_are_refused_before_any_flight(
 ) -> None:
     with pytest.raises(CliError, match=r"^spec\.yaml: " + match):
         check_flight(sweep(scenario=scenario, grid=grid))
+
+
+CAMERA_SWEEP: dict[str, Any] = {
+    "scenario": "circle",
+    "fly": {"sensors": "camera", "position-source": "vo"},
+    "grid": {"camera.width": [160, 320], "camera.colour_noise": [0, 4]},
+}
+
+
+def test_the_grid_sweeps_the_camera_of_the_suite() -> None:
+    s = sweep(**CAMERA_SWEEP, seeds=[0, 1])
+    points = s.points()
+    assert len(points) == 8
+    first = points[0]
+    assert first.camera == {"camera.width": 160.0, "camera.colour_noise": 0.0}
+    assert first.pid_gains == {} and first.position_gains == {}  # Table II and position.yaml
+    assert first.name == "0000_camera.width=160_camera.colour_noise=0_seed=0"
+    assert sweep(scenario="hover", grid={"camera.depth_noise": [0.001]}).points()[0].camera == {
+        "camera.depth_noise": 0.001
+    }
+    check_flight(s)  # 160x120 and 320x240 from camera.yaml's 320x240
+
+
+def test_eval_takes_a_topic_a_mapping_or_a_list() -> None:
+    assert [(e.estimate, e.align, e.frame) for e in sweep(eval="/vo/odom").eval] == [
+        ("vo/odom", Alignment.NONE, Frame.BODY)
+    ]
+    both = sweep(eval=[{"estimate": "vo/odom", "align": "se3"}, "estimate/odom"]).eval
+    assert [(e.estimate, e.align) for e in both] == [("vo/odom", Alignment.SE3), ("estimate/odom", Alignment.NONE)]
+    assert sweep(eval={"estimate": "fiducial/pose", "frame": "camera"}).eval[0].frame is Frame.CAMERA
+    assert sweep().eval == ()
+
+
+def test_a_scored_flight_keeps_its_bag_until_it_is_scored() -> None:
+    s = sweep(eval="vo/odom")
+    assert "--no-record" not in s.fly_argv(s.points()[0]) and not s.record
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"grid": {"camera.rate": [15]}}, r"grid: unknown gain 'camera.rate' \(.*; the camera's: camera.width, "),
+        (
+            {"grid": {"camera.width": [160.5]}},
+            r"grid: camera.width: a width is a whole number of pixels >= 1, got 160.5",
+        ),
+        ({"grid": {"camera.width": [0]}}, r"grid: camera.width: a width is a whole number of pixels >= 1, got 0"),
+        ({"grid": {"camera.colour_noise": [-1]}}, r"grid: camera.colour_noise: a value is a finite number >= 0"),
+        ({"eval": []}, r"eval: expected an estimate topic"),
+        ({"eval": 3}, r"eval: expected a topic or \{estimate: TOPIC, ...\}, got 3"),
+        ({"eval": {"topic": "vo/odom"}}, r"eval: unknown key 'topic' \(allowed: estimate, align, frame\)"),
+        ({"eval": {"align": "se3"}}, r"eval: estimate: expected a topic, got None"),
+        ({"eval": "/"}, r"eval: estimate: expected a topic"),
+        ({"eval": {"estimate": "vo/odom", "align": "SE3"}}, r"eval: align: expected one of none, se3, sim3, posyaw"),
+        (
+            {"eval": {"estimate": "vo/odom", "frame": "world"}},
+            r"eval: frame: expected one of body, camera, got 'world'",
+        ),
+        ({"eval": ["vo/odom", "/vo/odom"]}, r"eval: an estimate appears twice"),
+    ],
+)
+def test_every_camera_or_eval_mistake_is_one_line(changes: dict[str, Any], match: str) -> None:
+    with pytest.raises(CliError, match=r"^spec\.yaml: " + match):
+        sweep(**changes)
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        (
+            {"scenario": "hover", "grid": {"camera.width": [160]}},
+            r"grid: camera.width: .*ideal.yaml: the grid sets camera.width, and this suite has no camera "
+            r"\(set fly: \{sensors: camera\}\)$",
+        ),
+        (
+            {**CAMERA_SWEEP, "grid": {"camera.width": [160, 150]}},
+            r"grid: camera.width: camera.width 150: the suite's 320x240 image at that width is 112.5 pixels high",
+        ),
+        (
+            {**CAMERA_SWEEP, "grid": {"camera.width": [9000]}},
+            r"grid: camera.width: .*camera.width = 9000 pixels is out",
+        ),
+        (
+            {**CAMERA_SWEEP, "grid": {"camera.colour_noise": [300]}},
+            r"grid: camera.colour_noise: .*camera.colour_noise = 300 levels is out of range",
+        ),
+        (
+            {**CAMERA_SWEEP, "fly": {"sensors": "camera"}, "eval": "vo/odom"},
+            r"eval: vo/odom: no flight publishes it; rgbd_odometry_node runs in a flight that closes its loop on it "
+            r"\(fly: \{position_source: vo\}\)",
+        ),
+        (
+            {**CAMERA_SWEEP, "fly": {"sensors": "camera"}, "eval": "estimate/odom"},
+            r"eval: estimate/odom: fusion_node runs in a flight that closes its loop on an estimate",
+        ),
+        (
+            {**CAMERA_SWEEP, "fly": {**CAMERA_SWEEP["fly"], "vehicles": 2}, "eval": "vo/odom"},
+            r"eval: scores a lone vehicle's estimate, and fly: sets vehicles 2",
+        ),
+    ],
+)
+def test_camera_values_and_estimates_no_flight_could_have_are_refused_before_any_flight(
+    changes: dict[str, Any], match: str
+) -> None:
+    with pytest.raises(CliError, match=r"^spec\.yaml: " + match):
+        check_flight(sweep(**changes))

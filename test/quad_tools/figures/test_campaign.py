@@ -251,7 +251,7 @@ def test_a_one_gain_sweep_draws_only_the_line_figure_with_roll_peak(tmp_path: Pa
         (
             ["flight", "index", "seed", "status", "roll_rms_error_deg"],
             [{"flight": 0, "index": 0, "seed": 0, "status": "ok", "roll_rms_error_deg": 1.0}],
-            r"no gain column \(altitude\|roll\|pitch\|yaw\.kp\|ki\|kd or position\.\*\)",
+            r"no gain column \(altitude\|roll\|pitch\|yaw\.kp\|ki\|kd, position\.\* or camera\.\*\)",
         ),
         (
             RESULT_HEAD + RESULT_FIGURES,
@@ -409,3 +409,30 @@ def test_a_sweep_of_the_position_loop_is_drawn_with_its_tracking_figures(tmp_pat
     assert results.swept == ("position.kp", "position.vel_kp")
     assert list(results.figures) == ["position_rms_error_m", "position_max_error_m"]
     assert results.figures["position_rms_error_m"].tolist() == pytest.approx([0.001, 0.002, 0.003, 0.004])
+
+
+def test_a_localisation_sweep_is_drawn_against_the_camera_with_each_estimates_errors(tmp_path: Path) -> None:
+    ape, rpe = "/vo/odom.ape_translation_rmse_m", "/vo/odom.rpe_translation_rmse_m"
+    header = ["flight", "camera.width", "camera.colour_noise", "seed", "status", "roll_rms_error_deg", ape, rpe]
+    header.insert(5, "/vo/odom.alignment")  # a text column of the same topic: no figure
+    rows = [
+        {"flight": str(i), "camera.width": w, "camera.colour_noise": n, "seed": 0, "status": "ok",
+         "roll_rms_error_deg": 3.0, "/vo/odom.alignment": "se3", ape: 10.0 / w + n * 1e-3, rpe: 20.0 / w}
+        for i, (w, n) in enumerate([(160, 0), (160, 8), (320, 0), (320, 8)])
+    ]  # fmt: skip
+    write_csv(tmp_path / "results.csv", header, rows)
+    results = campaign.read_sweep(tmp_path)
+    assert results.swept == ("camera.width", "camera.colour_noise")
+    assert list(results.figures) == ["roll_rms_error_deg", ape, rpe]
+    assert results.figures[ape].tolist() == pytest.approx([0.0625, 0.0705, 0.03125, 0.03925])
+    fig = campaign.figure_sweep_line(results, "camera.width")
+    titles = [ax.get_title() for ax in panels(fig)]
+    assert "/vo/odom APE rms (m)" in titles and "/vo/odom RPE rms (m)" in titles
+    x, y = line(panels(fig)[titles.index("/vo/odom APE rms (m)")], "median")
+    assert x.tolist() == [160.0, 320.0] and y.tolist() == pytest.approx([0.0665, 0.03525])  # over the noise
+    written = campaign.write_campaign_figures(tmp_path, tmp_path, progress=lambda _: None)
+    assert [p.name for p in written] == [
+        "sweep_heatmap_camera.width_camera.colour_noise.png",
+        "sweep_camera.width.png",
+        "sweep_camera.colour_noise.png",
+    ]

@@ -17,11 +17,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from quad_tools.bag.bagdata import topic_name
+from quad_tools.bag.bagfile import RUN_BAG
 from quad_tools.errors import CliError
 from quad_tools.flight import ledger
+from quad_tools.trajectory.scoring import SUMMARY_KEY, record_in_summary, score
 
 from .domains import held_domain
 from .gains import write_gains, write_position_gains
+from .sensors import SENSORS, write_camera_suite
 from .spec import Point, Sweep
 
 ATTEMPTS = "attempts"  # a file in the flight's directory: one line per start, so retries are counted
@@ -50,7 +54,8 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
     shutil.rmtree(here / "bag", ignore_errors=True)
     (here / "summary.json").unlink(missing_ok=True)
     # Each flight has a DDS domain of its own, where no reader waits: no time for discovery of one.
-    argv = [*sweep.fly_argv(point), *gains_argv(point, here), "--discovery-settle", "0", "--out", str(here)]
+    argv = [*sweep.fly_argv(point), *gains_argv(point, here), *sensors_argv(sweep, point, here)]
+    argv += ["--discovery-settle", "0", "--out", str(here)]
     parser = argparse.ArgumentParser(prog="quadsim fly")
     add_arguments(parser)
     args = parser.parse_args(argv)
@@ -65,7 +70,38 @@ def fly_point(sweep: Sweep, point: Point, out: Path) -> dict[str, Any]:
     row: dict[str, Any] = {"flight": point.name, "index": point.index, **point.gains, "seed": point.seed}
     row |= {"exit_code": code, "attempts": attempts, "wall_time_s": round(time.monotonic() - start, 3)}
     row |= {"worker_pid": os.getpid(), "node": _node_id()}
-    return row | summary_figures(here / "summary.json")
+    scoring_errors = score_flight(sweep, here)
+    return row | summary_figures(here / "summary.json") | scoring_errors
+
+
+def sensors_argv(sweep: Sweep, point: Point, here: Path) -> list[str]:
+    """Write the sweep's suite with the point's camera into ``here``, when the point sets one; its fly arguments."""
+    if not point.camera:
+        return []
+    write_camera_suite(here / SENSORS, str(sweep.fly.get("sensors", "ideal")), point.camera)
+    return ["--sensors", str(here / SENSORS)]  # after the fly: block's --sensors, so this one counts
+
+
+def score_flight(sweep: Sweep, here: Path) -> dict[str, str]:
+    """Score each of the sweep's estimates on the flight's bag, into its summary.json (quadsim eval's
+    numbers); the bag is then removed unless the sweep records. An estimate that cannot be scored
+    (the flight crashed before its first, a topic the flight did not have) is a column saying why."""
+    if not sweep.eval:
+        return {}
+    bag, summary, errors = here / RUN_BAG, here / "summary.json", {}
+    try:
+        for scoring in sweep.eval:
+            topic = topic_name("", scoring.estimate)
+            try:
+                _, result = score(bag, topic, alignment=scoring.align, frame=scoring.frame)
+                if summary.is_file():
+                    record_in_summary(summary, topic, result)
+            except CliError as exc:
+                errors[f"{topic}.eval_error"] = str(exc)[:300]
+    finally:
+        if not sweep.record:
+            shutil.rmtree(bag, ignore_errors=True)
+    return errors
 
 
 def gains_argv(point: Point, here: Path) -> list[str]:
@@ -112,6 +148,11 @@ def summary_figures(path: Path) -> dict[str, Any]:
     ]
     if lost:
         row["missing"] = "; ".join(lost)
+    # An estimate's scores (quadsim eval's, or a sweep's eval:): a column each, under its topic.
+    for topic, figures in (summary.get(SUMMARY_KEY) or {}).items():
+        for name, value in (figures or {}).items():
+            if isinstance(value, (int, float, str, bool)):
+                row[f"{topic}.{name}"] = value
     return row
 
 

@@ -8,6 +8,12 @@
       roll.kd: [4, 6]        # (and position.kp ... by the position_node's, for a mission)
     seeds: [0, 1, 2]         # optional; each point flies once per seed
     record: false            # optional; true keeps each flight's bag
+    eval: vo/odom            # optional: score this estimate (or {estimate: T, align: se3, frame: body},
+                             # or a list of them) after each flight, as quadsim eval does
+
+A grid may also sweep the camera of the fly: sensors suite (camera.width, at the suite's aspect
+ratio; camera.colour_noise, levels; camera.depth_noise, m at 1 m): each flight then flies a copy
+of that suite with the point's camera (campaign/sensors.py).
 
 Every mistake is one CliError naming the key, raised by load_sweep, so a campaign never
 starts half right.
@@ -20,20 +26,27 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from quad_controller.position_gains import PARAMETER_NAMES as POSITION_NAMES
 from quad_msgs_bridge.errors import ConfigError, excerpt
 from quad_msgs_bridge.units import read_yaml
 from quad_tools.errors import CliError
+from quad_tools.trajectory.align import Alignment
+from quad_tools.trajectory.scoring import Frame
 
+_Choice = TypeVar("_Choice", Alignment, Frame)
 AXES = ("altitude", "roll", "pitch", "yaw")
 TERMS = ("kp", "ki", "kd")
 GAIN_NAMES = tuple(f"{axis}.{term}" for axis in AXES for term in TERMS)
 # What a grid or a search space may set: the pid_node's gains (pid.yaml) and the position_node's
 # live gains (position.yaml, in that file's units: max_tilt in deg), position.kp ...
 CAMPAIGN_NAMES = GAIN_NAMES + POSITION_NAMES
-TOP_KEYS = ("scenario", "duration", "fly", "grid", "seeds", "record")
+# What a grid may sweep besides the gains: the camera of the fly: sensors suite.
+CAMERA_NAMES = ("camera.width", "camera.colour_noise", "camera.depth_noise")
+SWEEP_NAMES = CAMPAIGN_NAMES + CAMERA_NAMES
+TOP_KEYS = ("scenario", "duration", "fly", "grid", "seeds", "record", "eval")
+EVAL_KEYS = ("estimate", "align", "frame")
 # fly options a sweep sets for itself (and so refuses in fly:), with the reason.
 OWN_OPTIONS = {
     "out": "each flight's directory is the sweep's",
@@ -63,7 +76,12 @@ class Point:
     @property
     def pid_gains(self) -> dict[str, float]:
         """The gains of the pid_node's file (pid.yaml's form)."""
-        return {k: v for k, v in self.gains.items() if k not in POSITION_NAMES}
+        return {k: v for k, v in self.gains.items() if k in GAIN_NAMES}
+
+    @property
+    def camera(self) -> dict[str, float]:
+        """The camera of the point, by the grid's names (camera.width ...); none: the suite's as it is."""
+        return {k: v for k, v in self.gains.items() if k in CAMERA_NAMES}
 
     @property
     def position_gains(self) -> dict[str, float]:
@@ -77,6 +95,15 @@ class Point:
 
 
 @dataclass(frozen=True)
+class Scoring:
+    """An estimate each flight's bag is scored on after the flight (quadsim eval's options)."""
+
+    estimate: str  # the topic, relative to the vehicle's namespace
+    align: Alignment = Alignment.NONE
+    frame: Frame = Frame.BODY
+
+
+@dataclass(frozen=True)
 class Sweep:
     scenario: str
     duration: float | None
@@ -85,6 +112,7 @@ class Sweep:
     seeds: Sequence[int] = (0,)
     record: bool = False
     source: str = field(default="<memory>", compare=False)
+    eval: Sequence[Scoring] = ()
 
     def points(self) -> list[Point]:
         """The cartesian product of the grid, each point once per seed, in a fixed order."""
@@ -101,7 +129,7 @@ class Sweep:
         argv = ["--scenario", self.scenario, "--seed", str(point.seed), "--quiet", "--no-plot"]
         if self.duration is not None:
             argv += ["--duration", f"{self.duration:g}"]
-        if not self.record:
+        if not self.record and not self.eval:  # a flight scored after it needs its bag until then
             argv.append("--no-record")
         for name, value in self.fly.items():
             flag = "--" + name.replace("_", "-")
@@ -152,6 +180,7 @@ def sweep_from_mapping(data: Any, *, source: str, fly_options: Sequence[str]) ->
         seeds=_seeds(data.get("seeds", [0]), source),
         record=_flag(data.get("record", False), "record", source),
         source=source,
+        eval=_scorings(data.get("eval"), source),
     )
 
 
@@ -164,13 +193,20 @@ def _grid(grid: Any, source: str) -> dict[str, list[float]]:
         raise CliError(f"{source}: grid: expected gain names with lists of values, e.g. roll.kp: [20, 25, 30]")
     out: dict[str, list[float]] = {}
     for name, values in grid.items():
-        if name not in CAMPAIGN_NAMES:
-            raise CliError(f"{source}: grid: unknown gain {name!r} ({allowed_gains()})")
+        if name not in SWEEP_NAMES:
+            raise CliError(
+                f"{source}: grid: unknown gain {name!r} ({allowed_gains()}; the camera's: {', '.join(CAMERA_NAMES)})"
+            )
         if not isinstance(values, list) or not values:
             raise CliError(f"{source}: grid: {name}: expected a non-empty list of values, got {excerpt(values)}")
+        what = "a gain" if name in CAMPAIGN_NAMES else "a value"
         for v in values:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise CliError(f"{source}: grid: {name}: a gain is a finite number >= 0, got {excerpt(v)}")
+                raise CliError(f"{source}: grid: {name}: {what} is a finite number >= 0, got {excerpt(v)}")
+            if name == "camera.width" and (v < 1 or not float(v).is_integer()):
+                raise CliError(
+                    f"{source}: grid: camera.width: a width is a whole number of pixels >= 1, got {excerpt(v)}"
+                )
         if len(set(values)) != len(values):
             raise CliError(f"{source}: grid: {name}: a value appears twice in {values!r}")
         out[str(name)] = [float(v) for v in values]
@@ -191,6 +227,44 @@ def _seeds(seeds: Any, source: str) -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise CliError(f"{source}: seeds: a seed appears twice in {seeds!r}")
     return list(seeds)
+
+
+def _scorings(value: Any, source: str) -> tuple[Scoring, ...]:
+    """eval: a topic, one {estimate, align, frame} mapping, or a list of either; none: ()."""
+    if value is None:
+        return ()
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise CliError(f"{source}: eval: expected an estimate topic, {{estimate: TOPIC, align: se3}} or a list of them")
+    out: list[Scoring] = []
+    for item in items:
+        entry = {"estimate": item} if isinstance(item, str) else item
+        if not isinstance(entry, Mapping):
+            raise CliError(f"{source}: eval: expected a topic or {{estimate: TOPIC, ...}}, got {excerpt(item)}")
+        unknown = sorted(str(k) for k in entry if k not in EVAL_KEYS)
+        if unknown:
+            raise CliError(f"{source}: eval: unknown key {unknown[0]!r} (allowed: {', '.join(EVAL_KEYS)})")
+        topic = entry.get("estimate")
+        if not isinstance(topic, str) or not topic.strip("/"):
+            raise CliError(f"{source}: eval: estimate: expected a topic, got {excerpt(topic)}")
+        out.append(
+            Scoring(
+                topic.strip("/"),
+                _choice(entry.get("align", Alignment.NONE.value), Alignment, "align", source),
+                _choice(entry.get("frame", Frame.BODY.value), Frame, "frame", source),
+            )
+        )
+    topics = [s.estimate for s in out]
+    if len(set(topics)) != len(topics):
+        raise CliError(f"{source}: eval: an estimate appears twice in {topics!r}")
+    return tuple(out)
+
+
+def _choice(value: Any, kind: type[_Choice], key: str, source: str) -> _Choice:
+    allowed = [c.value for c in kind]
+    if value not in allowed:
+        raise CliError(f"{source}: eval: {key}: expected one of {', '.join(allowed)}, got {excerpt(value)}")
+    return kind(value)
 
 
 def _flag(value: Any, key: str, source: str) -> bool:

@@ -12,18 +12,24 @@ from datetime import datetime
 from pathlib import Path
 
 from quad_controller.scenario import load_scenario
+from quad_msgs_bridge import contract
 from quad_msgs_bridge.errors import ConfigError
 from quad_msgs_bridge.paths import resolve
 from quad_sim.physics.scenery import load_scenery
 from quad_tools.campaign.flights import POSITION_GAINS
 from quad_tools.campaign.gains import write_position_gains
 from quad_tools.campaign.runner import RESULTS, run_sweep
-from quad_tools.campaign.spec import POSITION_NAMES, Sweep, load_sweep
+from quad_tools.campaign.sensors import SENSORS, write_camera_suite
+from quad_tools.campaign.spec import CAMERA_NAMES, POSITION_NAMES, Sweep, load_sweep
 from quad_tools.errors import CliError
 from quad_tools.flight import missions
 from quad_tools.flight.options import add_arguments as add_fly_arguments
 
-HELP = "fly a grid of controller gains and seeds over the node graph on Ray; results.csv, one row per flight"
+FUSED = contract.ESTIMATE_ODOM.name  # fusion_node's output, when a flight closes its loop on an estimate
+HELP = (
+    "fly a grid of controller gains, camera settings and seeds over the node graph on Ray; "
+    "results.csv, one row per flight"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,6 +84,45 @@ def check_flight(sweep: Sweep, *, gains: Mapping[str, Sequence[float]] | None = 
                 f"{args.scenario!r} flies setpoints (fly a trajectory such as circle, or fly: {{waypoints: FILE}})"
             )
         _check_position_gains(sweep.source, key, args, position)
+    _check_camera(sweep, args, {name: list(v) for name, v in values.items() if name in CAMERA_NAMES})
+    _check_eval(sweep, args)
+
+
+def _check_camera(sweep: Sweep, args: argparse.Namespace, values: dict[str, list[float]]) -> None:
+    """Every camera value of the grid one the sensors loader takes, on a suite that has a camera."""
+    if not values:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, some in values.items():
+            for value in some:
+                try:
+                    write_camera_suite(Path(tmp) / SENSORS, args.sensors, {name: value})
+                except CliError as exc:
+                    hint = "" if args.sensors != "ideal" else " (set fly: {sensors: camera})"
+                    raise CliError(f"{sweep.source}: grid: {name}: {exc}{hint}") from None
+
+
+def _check_eval(sweep: Sweep, args: argparse.Namespace) -> None:
+    """A scored estimate is a lone vehicle's, and a bundled estimator's topic needs that estimator flying."""
+    if not sweep.eval:
+        return
+    if args.vehicles > 1:
+        raise CliError(
+            f"{sweep.source}: eval: scores a lone vehicle's estimate, and fly: sets vehicles {args.vehicles}"
+        )
+    flying = str(args.position_source).strip("/")
+    for scoring in sweep.eval:
+        if scoring.estimate == FUSED and flying == missions.GROUND_TRUTH:
+            raise CliError(
+                f"{sweep.source}: eval: {FUSED}: fusion_node runs in a flight that closes its loop on an "
+                "estimate (fly: {position_source: vo}, for one)"
+            )
+        for name, (topic, (node, _, _)) in missions.ESTIMATORS.items():
+            if scoring.estimate == topic and flying not in (name, topic):
+                raise CliError(
+                    f"{sweep.source}: eval: {topic}: no flight publishes it; {node} runs in a flight "
+                    f"that closes its loop on it (fly: {{position_source: {name}}})"
+                )
 
 
 def _check_position_gains(source: str, key: str, args: argparse.Namespace, values: dict[str, list[float]]) -> None:

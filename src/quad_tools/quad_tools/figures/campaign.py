@@ -25,7 +25,7 @@ from matplotlib.patches import Rectangle
 from matplotlib.transforms import blended_transform_factory
 
 from quad_tools.campaign.runner import RESULTS
-from quad_tools.campaign.spec import AXES, CAMPAIGN_NAMES, TERMS
+from quad_tools.campaign.spec import AXES, SWEEP_NAMES, TERMS
 from quad_tools.campaign.tuner import TRIALS
 from quad_tools.errors import CliError
 from quad_tools.figures.paper import COMMAND, ESTIMATE, MEASURED, new_figure, paper_style, save
@@ -45,7 +45,12 @@ MISSION_FIGURES = (
     ("waypoint_1_settling_s", "first waypoint's settling time (s)"),
 )
 LABELS = dict(SWEEP_FIGURES + MISSION_FIGURES)
-GAIN_PATTERN = f"{'|'.join(AXES)}.{'|'.join(TERMS)} or position.*"
+# A scored estimate's figures (a sweep's eval:): columns "<topic>.<figure>", drawn for every topic.
+ESTIMATE_FIGURES = (
+    ("ape_translation_rmse_m", "APE rms (m)"),
+    ("rpe_translation_rmse_m", "RPE rms (m)"),
+)
+GAIN_PATTERN = f"{'|'.join(AXES)}.{'|'.join(TERMS)}, position.* or camera.*"
 FLIGHTS, FAILED = "0.55", COMMAND
 
 
@@ -108,6 +113,14 @@ def _number(text: str | None) -> float:
         return math.nan
 
 
+def label(figure: str) -> str:
+    """A figure's axis label: its own, or an estimate's figure under its topic ("/vo/odom APE rms (m)")."""
+    if figure in LABELS:
+        return LABELS[figure]
+    topic, _, name = figure.rpartition(".")
+    return f"{topic} {dict(ESTIMATE_FIGURES)[name]}"
+
+
 def _column(path: Path, rows: list[dict[str, str]], name: str, kind: Callable[[str], float] = float) -> np.ndarray:
     """A column that must hold a number in every row (a gain, a trial number)."""
     values = []
@@ -120,7 +133,7 @@ def _column(path: Path, rows: list[dict[str, str]], name: str, kind: Callable[[s
 
 
 def _gain_names(path: Path, header: list[str]) -> list[str]:
-    names = [c for c in header if c in CAMPAIGN_NAMES]
+    names = [c for c in header if c in SWEEP_NAMES]
     if not names:
         raise CliError(f"{path}: no gain column ({GAIN_PATTERN}): not a campaign's results")
     return names
@@ -145,6 +158,7 @@ def read_sweep(directory: Path) -> SweepResults:
     mission = any(row.get("position_rms_error_m") for row in rows)  # a mission's flights: its tracking
     wanted = MISSION_FIGURES if mission else SWEEP_FIGURES
     present = [name for name, _ in wanted if name in header]
+    present += [c for c in header for figure, _ in ESTIMATE_FIGURES if c.endswith("." + figure)]
     if not present:
         raise CliError(f"{path}: none of the figures {', '.join(name for name, _ in wanted)} is a column")
     figures = {name: np.where(ok, [_number(row.get(name)) for row in rows], np.nan) for name in present}
@@ -270,9 +284,9 @@ def figure_sweep_line(results: SweepResults, gain: str) -> Figure:
             if not has.any():
                 ax.text(0.5, 0.5, "no value in any ok flight", transform=ax.transAxes, ha="center", va="center")
             _ticks(ax, s.x)
-            ax.set_title(LABELS[name])
+            ax.set_title(label(name))
             ax.set_xlabel(gain)
-            ax.set_ylabel(LABELS[name])
+            ax.set_ylabel(label(name))
             ax.margins(y=0.12)  # room at the foot for the crosses of failed flights
             ax.grid(True)
             if k == 0:  # the same marks in every panel: one legend, under them all
@@ -310,7 +324,7 @@ def figure_sweep_heatmap(results: SweepResults) -> Figure:
             ax.set_yticks(range(len(y)), [f"{v:g}" for v in y])
             ax.set_xlabel(g1)
             ax.set_ylabel(g2)
-            ax.set_title(LABELS[name])
+            ax.set_title(label(name))
             fig.colorbar(image, ax=ax)
         fig.suptitle(
             f"Over {g1} and {g2}: median over {over}; hatched: no value ({_source(results.path)})", fontsize=10
