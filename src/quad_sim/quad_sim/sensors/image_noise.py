@@ -17,6 +17,9 @@ import numpy as np
 from .camera_config import CameraParams
 from .camera_sensor import CameraFrame
 
+# The cameras' branch of a run's seed: far beyond the few children the factory spawns per vehicle.
+CAMERA_BRANCH = 1 << 20
+
 
 class ImageNoise:
     """The noise of one camera's frames (``params.colour_noise``, ``params.depth_noise``), drawn from ``rng``."""
@@ -42,9 +45,9 @@ class ImageNoise:
         if self._depth > 0.0:
             z = depth.astype(np.float64)
             hit = np.isfinite(z)
-            draw = self._rng.standard_normal(z.shape)
-            noisy = np.where(hit, z + draw * self._depth * np.where(hit, z, 0.0) ** 2, np.inf)
-            depth = np.where(hit, np.clip(noisy, self._near, self._far), np.inf).astype(np.float32)
+            # sigma 0 where nothing is hit, so +inf gets inf + 0 rather than inf * N.
+            ranged = z + self._rng.standard_normal(z.shape) * self._depth * np.where(hit, z * z, 0.0)
+            depth = np.where(hit, np.clip(ranged, self._near, self._far), np.inf).astype(np.float32)
         return CameraFrame(frame.stamp_ns, rgb, depth)
 
 
@@ -61,7 +64,3 @@ def image_noises(cameras: list[CameraParams | None], seed: int) -> list[ImageNoi
         else ImageNoise(params, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(CAMERA_BRANCH, i))))
         for i, params in enumerate(cameras)
     ]
-
-
-# The cameras' branch of a run's seed: far beyond the few children the factory spawns per vehicle.
-CAMERA_BRANCH = 1 << 20
