@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from clisim import QUADSIM, quadsim, stop
 from rclpy.context import Context
 from rclpy.parameter import Parameter
@@ -21,16 +20,10 @@ from quad_controller.pid_node import PidNode
 
 
 @pytest.fixture
-def node() -> Iterator[PidNode]:
-    fresh_domain()
-    context = Context()
-    rclpy.init(args=[], context=context)
-    try:
-        n = PidNode(context=context)
-        yield n
-        n.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
+def node(context: Context) -> Iterator[PidNode]:
+    n = PidNode(context=context)
+    yield n
+    n.destroy_node()
 
 
 def roll_output(n: PidNode) -> np.ndarray:
