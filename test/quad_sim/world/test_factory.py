@@ -109,12 +109,27 @@ def test_without_a_camera_section_there_is_no_camera(params: VehicleParams) -> N
         built.world.close()
 
 
-def test_a_camera_on_the_reference_backend_is_refused(params: VehicleParams) -> None:
+def test_a_pybullet_camera_on_the_reference_backend_is_refused(params: VehicleParams) -> None:
     sensors = load_sensors(resolve("sensors", "camera"))
     with pytest.raises(
-        SimConfigError, match=r"camera.yaml: camera: only the pybullet backend renders \(got backend 'reference'\)"
+        SimConfigError,
+        match=r"camera.yaml: camera: only the pybullet backend renders with 'tiny' \(got backend 'reference'; "
+        r"'raycast' renders on any\)",
     ):
         build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE))
+
+
+def test_the_raycast_camera_renders_on_any_backend(params: VehicleParams) -> None:
+    """It draws from the world file and the poses, so the reference backend's world has a camera too."""
+    sensors = load_sensors(resolve("sensors", "camera"))
+    built = build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE, camera_renderer=Renderer.RAYCAST))
+    try:
+        camera = built.cameras[0]
+        assert camera is not None and camera.source.renderer is Renderer.RAYCAST
+        frame = camera.sample(0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+        assert frame.rgb.shape == (240, 320, 3) and np.isfinite(frame.depth).any()
+    finally:
+        built.world.close()
 
 
 def test_a_camera_faster_than_the_sensor_steps_is_refused_naming_the_file_and_the_key(

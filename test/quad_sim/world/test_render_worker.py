@@ -21,7 +21,8 @@ from quad_sim.physics.factory import BackendKind
 from quad_sim.physics.scenery import EMPTY, load_scenery
 from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.pybullet_camera import egl_available
-from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderError, RenderJob
+from quad_sim.sensors.raycast import RaycastRenderer
+from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderError, RenderJob, ViewRenderer
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.state import RigidBodyState
 from quad_sim.world.factory import WorldSpec, build_world
@@ -72,7 +73,12 @@ def assert_conforms(world: WorldSpec, frames: int = 6) -> None:
     """The worker against the in-process reference, the reference's bodies put at the same poses."""
     built = build_world(world)
     try:
-        reference = InProcessRenderer([c.source if c else None for c in built.cameras])
+        sources = [c.source if c else None for c in built.cameras]
+        reference: ViewRenderer = (
+            RaycastRenderer(sources)  # type: ignore[arg-type]
+            if world.camera_renderer is Renderer.RAYCAST
+            else InProcessRenderer(sources)
+        )
         rng = np.random.default_rng(7)
         with ProcessRenderer(world) as worker:
             for _ in range(frames):
@@ -96,6 +102,11 @@ def assert_conforms(world: WorldSpec, frames: int = 6) -> None:
 
 def test_the_worker_gives_the_references_bytes_over_the_checkerboard() -> None:
     assert_conforms(spec())
+
+
+def test_the_worker_gives_the_ray_casters_bytes_from_the_jobs_poses_alone() -> None:
+    """The ray caster's worker builds no physics: the poses of the job are all it draws from."""
+    assert_conforms(spec(camera_renderer=Renderer.RAYCAST))
 
 
 def test_the_worker_gives_the_references_bytes_over_the_bare_ground() -> None:

@@ -3,8 +3,9 @@
 The simulator's collision plane at z = 0 stays what it is (pybullet_backend.open_world): the
 checkerboard is a visual-only body lying on it, so nothing about contact changes. Each object
 is a static body (mass 0) with a collision shape and a visual shape of the same geometry.
-Textures and meshes are generated here (numpy, PNG and OBJ written by hand: no image library
-needed) into a temporary directory that lives only while PyBullet reads them. A fiducial tag's
+Meshes are generated here and textures in scenery_textures.py (numpy, PNG and OBJ written by
+hand: no image library needed), into a temporary directory that lives only while PyBullet reads
+them. A fiducial tag's
 marker comes from OpenCV's own 36h11 dictionary (cv2.aruco.generateImageMarker), the one its
 detector decodes, so the bits cannot drift from what a detector expects; it is made again for
 each world (a few hundred microseconds), which needs no cache to go stale.
@@ -13,54 +14,35 @@ each world (a few hundred microseconds), which needs no cache to go stale.
 from __future__ import annotations
 
 import math
-import struct
 import tempfile
-import zlib
 from pathlib import Path
 
-import numpy as np
 import pybullet as p
 
 from quad_msgs_bridge.rotations import euler_to_quaternion
 
 from .scenery import (
-    TAG_CELLS,
-    TAG_PRINTED_CELLS,
     TAG_THICKNESS,
     Box,
     CheckerboardGround,
-    Colour,
     LandingPad,
     Pole,
     SceneObject,
     Scenery,
     Tag,
 )
-
-# The landing pad's pattern, as seen from above with the pad's x axis to the right and its y
-# axis up: 1 is black. A white quiet zone, a black border and 4 x 4 cells inside, like an
-# ArUco marker, but the cells are ours (no dictionary): chosen with no rotational symmetry,
-# so that the pad's heading can be read from the image.
-PAD_PATTERN = np.array(
-    [
-        [0, 0, 0, 0, 0, 0, 0, 0],
-        [0, 1, 1, 1, 1, 1, 1, 0],
-        [0, 1, 1, 1, 0, 1, 1, 0],
-        [0, 1, 0, 1, 1, 0, 1, 0],
-        [0, 1, 1, 0, 0, 0, 1, 0],
-        [0, 1, 1, 1, 0, 1, 1, 0],
-        [0, 1, 1, 1, 1, 1, 1, 0],
-        [0, 0, 0, 0, 0, 0, 0, 0],
-    ],
-    dtype=np.uint8,
+from .scenery_textures import (
+    PAD_PATTERN,
+    PAD_SIDE_UV,
+    TAG_CELL_TEXELS,
+    TAG_SIDE_UV,
+    checker_tile,
+    pad_texture,
+    tag_texture,
+    write_png,
 )
-# Texels per checkerboard square and per pattern cell. TinyRenderer samples the nearest texel,
-# so edges stay sharp at any count; EGL filters linearly, and more texels keep its edges thin.
-_SQUARE_TEXELS = 32
-_CELL_TEXELS = 16
-# Texels per tag cell: 12 give a 120-texel texture, above the pixels a 320x240 camera gives a
-# tag at any distance the detector can read (a 0.5 m tag fills 120 of them at 0.4 m).
-TAG_CELL_TEXELS = 12
+
+__all__ = ["PAD_PATTERN", "TAG_CELL_TEXELS", "add_scenery", "checker_tile", "pad_texture", "tag_texture", "write_png"]
 
 
 def add_scenery(cid: int, scenery: Scenery) -> list[int]:
@@ -79,52 +61,6 @@ def add_scenery(cid: int, scenery: Scenery) -> list[int]:
         for i, obj in enumerate(scenery.objects):
             bodies.append(_object(cid, obj, folder, i))
     return bodies
-
-
-def write_png(path: Path, rgb: np.ndarray) -> None:
-    """An 8-bit RGB PNG of the (H, W, 3) uint8 array, row 0 at the top."""
-    height, width, _ = rgb.shape
-    raw = b"".join(b"\x00" + row.tobytes() for row in np.ascontiguousarray(rgb, dtype=np.uint8))
-
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
-
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB, no interlace
-    path.write_bytes(
-        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
-    )
-
-
-def _rgb8(colour: Colour) -> np.ndarray:
-    return np.array([round(255 * c) for c in colour], dtype=np.uint8)
-
-
-def checker_tile(ground: CheckerboardGround) -> np.ndarray:
-    """The texture that repeats: 2 x 2 squares, as seen from above (x right, y up, row 0 at +y)."""
-    n = _SQUARE_TEXELS
-    tile = np.empty((2 * n, 2 * n, 3), dtype=np.uint8)
-    first, second = _rgb8(ground.colours[0]), _rgb8(ground.colours[1])
-    tile[:, :] = second
-    tile[n:, :n] = first  # lower left: x and y in [0, s)
-    tile[:n, n:] = first  # upper right: both in [s, 2 s)
-    return tile
-
-
-def pad_texture() -> np.ndarray:
-    cells = np.where(PAD_PATTERN[:, :, None] == 1, 0, 255).astype(np.uint8)
-    return np.repeat(np.repeat(np.repeat(cells, 3, axis=2), _CELL_TEXELS, axis=0), _CELL_TEXELS, axis=1)
-
-
-def tag_texture(tag_id: int) -> np.ndarray:
-    """The printed tag as (H, W, 3) uint8 RGB, row 0 at the marker's top: OpenCV's 36h11 marker
-    ``tag_id`` with its one-cell black border, in a one-cell white quiet zone."""
-    import cv2  # here: only a world with tags needs OpenCV
-
-    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
-    marker = cv2.aruco.generateImageMarker(dictionary, tag_id, TAG_CELLS * TAG_CELL_TEXELS, borderBits=1)
-    margin = (TAG_PRINTED_CELLS - TAG_CELLS) // 2 * TAG_CELL_TEXELS
-    grey = np.pad(marker, margin, constant_values=255)
-    return np.repeat(grey[:, :, None], 3, axis=2)
 
 
 def _checkerboard(cid: int, ground: CheckerboardGround, folder: Path) -> int:
@@ -211,7 +147,7 @@ def _object(cid: int, obj: SceneObject, folder: Path, index: int) -> int:
 
 def _pad_mesh(hx: float, hy: float, hz: float) -> str:
     """A box mesh (OBJ) whose top face carries the whole pattern; the other faces show its white margin."""
-    return _box_mesh(hx, hy, -hz, hz, 0.5 / PAD_PATTERN.shape[0])  # the middle of the quiet zone's corner cell
+    return _box_mesh(hx, hy, -hz, hz, PAD_SIDE_UV)
 
 
 def _box_mesh(hx: float, hy: float, bottom: float, top: float, margin: float) -> str:
@@ -260,4 +196,4 @@ def _tag(cid: int, tag: Tag, folder: Path, index: int) -> int:
 def _tag_mesh(h: float) -> str:
     """The plate: its face at z = 0 carries the texture as printed (the PNG's row 0 at +y, as on
     the pad's top face; test_scenery reads both back through the camera), TAG_THICKNESS behind it."""
-    return _box_mesh(h, h, -TAG_THICKNESS, 0.0, 0.5 / TAG_PRINTED_CELLS)  # the middle of a quiet-zone cell
+    return _box_mesh(h, h, -TAG_THICKNESS, 0.0, TAG_SIDE_UV)

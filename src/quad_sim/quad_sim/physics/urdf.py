@@ -15,12 +15,18 @@ if TYPE_CHECKING:
 
 ROTOR_DISC_THICKNESS = 0.005  # m, visual only
 
-MATERIALS = """\
-  <material name="body"><color rgba="0.2 0.2 0.25 1"/></material>
-  <material name="cw"><color rgba="0.85 0.2 0.2 0.6"/></material>
-  <material name="ccw"><color rgba="0.2 0.4 0.85 0.6"/></material>
-  <material name="camera"><color rgba="0.1 0.1 0.1 1"/></material>
-"""
+# rgba of each material; the ray caster (quad_sim.sensors.raycast_scene) colours the vehicle from here too.
+MATERIAL_RGBA: dict[str, tuple[float, float, float, float]] = {
+    "body": (0.2, 0.2, 0.25, 1.0),
+    "cw": (0.85, 0.2, 0.2, 0.6),
+    "ccw": (0.2, 0.4, 0.85, 0.6),
+    "camera": (0.1, 0.1, 0.1, 1.0),
+}
+MATERIAL_COLOURS = {name: rgba[:3] for name, rgba in MATERIAL_RGBA.items()}
+MATERIALS = "".join(
+    f'  <material name="{name}"><color rgba="{" ".join(f"{c:g}" for c in rgba)}"/></material>\n'
+    for name, rgba in MATERIAL_RGBA.items()
+)
 
 
 def number(x: float) -> str:

@@ -49,10 +49,40 @@ class Renderer(enum.Enum):
 
     TINY = "tiny"
     EGL = "egl"
+    # The ray caster (raycast.py): TinyRenderer's pixels, so its sampling points too.
+    RAYCAST = "raycast"
 
 
 # (cx - W/2, cy - H/2) per renderer, from the sampling points above.
-_PRINCIPAL_OFFSET = {Renderer.TINY: (0.0, -1.0), Renderer.EGL: (-0.5, -0.5)}
+_PRINCIPAL_OFFSET = {Renderer.TINY: (0.0, -1.0), Renderer.EGL: (-0.5, -0.5), Renderer.RAYCAST: (0.0, -1.0)}
+
+
+@dataclass(frozen=True)
+class Light:
+    """A fixed light, so that nothing about a frame depends on anything but the scene and the pose:
+    from above and a little from the south-west, so that a box's faces differ in shade. PyBullet
+    takes it as keywords of getCameraImage; the ray caster shades with the same numbers."""
+
+    direction: tuple[float, float, float] = (0.4, 0.3, 1.0)  # towards the light, world
+    colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    distance: float = 100.0  # m, for PyBullet's shadow map (no shadows are drawn)
+    ambient: float = 0.6
+    diffuse: float = 0.35
+    specular: float = 0.05
+
+    def keywords(self) -> dict[str, object]:
+        return {
+            "lightDirection": list(self.direction),
+            "lightColor": list(self.colour),
+            "lightDistance": self.distance,
+            "lightAmbientCoeff": self.ambient,
+            "lightDiffuseCoeff": self.diffuse,
+            "lightSpecularCoeff": self.specular,
+            "shadow": 0,
+        }
+
+
+LIGHT = Light()
 
 
 @dataclass(frozen=True)
@@ -120,6 +150,15 @@ class OpticalPose:
 
     position: np.ndarray
     rotation: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One rendered frame: rgb (H, W, 3) uint8, depth (H, W) float32 m (+inf: nothing within far), and the pose."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    pose: OpticalPose
 
 
 def mount_rotation(params: CameraParams) -> np.ndarray:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import ctypes.util
 import importlib.util
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
@@ -25,7 +24,9 @@ import pybullet as p
 from quad_sim.errors import SimConfigError
 
 from .camera import (
+    LIGHT,
     CameraInfo,
+    Frame,
     Intrinsics,
     OpticalPose,
     Renderer,
@@ -40,17 +41,8 @@ from .camera_config import CameraParams
 
 __all__ = ["Frame", "PyBulletCamera", "Renderer", "egl_available", "load_egl"]
 
-# A fixed light, so that nothing about a frame depends on anything but the scene and the
-# pose: from above and a little from the south-west, so that a box's faces differ in shade.
-_LIGHT = {
-    "lightDirection": [0.4, 0.3, 1.0],
-    "lightColor": [1.0, 1.0, 1.0],
-    "lightDistance": 100.0,
-    "lightAmbientCoeff": 0.6,
-    "lightDiffuseCoeff": 0.35,
-    "lightSpecularCoeff": 0.05,
-    "shadow": 0,
-}
+# Every frame under the same light (camera.LIGHT: the ray caster shades with it too).
+_LIGHT = LIGHT.keywords()
 _FLAGS = {Renderer.TINY: p.ER_TINY_RENDERER, Renderer.EGL: p.ER_BULLET_HARDWARE_OPENGL}
 _EGL_MODULE = "eglRenderer"
 
@@ -83,15 +75,6 @@ def load_egl(cid: int) -> int:
             "(no EGL driver or device?) (allowed: 'tiny')"
         )
     return int(plugin)
-
-
-@dataclass(frozen=True, eq=False)
-class Frame:
-    """One rendered frame: rgb (H, W, 3) uint8, depth (H, W) float32 m (+inf: nothing within far), and the pose."""
-
-    rgb: np.ndarray
-    depth: np.ndarray
-    pose: OpticalPose
 
 
 class PyBulletCamera:

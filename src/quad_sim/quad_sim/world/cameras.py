@@ -30,6 +30,7 @@ import numpy as np
 
 from quad_msgs_bridge.frame_steps import publication_delay
 from quad_sim.errors import SimConfigError
+from quad_sim.sensors.camera import Renderer
 from quad_sim.sensors.camera_sensor import CameraFrame, CameraSensor
 from quad_sim.sensors.image_noise import ImageNoise, image_noises
 from quad_sim.sensors.render_backend import BodyPose, InProcessRenderer, RenderJob, View, ViewRenderer
@@ -95,8 +96,10 @@ class CameraPipeline:
 
     @property
     def workers(self) -> int:
-        """Renderers in other processes (0: the in-process reference)."""
-        return sum(not isinstance(r, InProcessRenderer) for r in self._renderers)
+        """Renderers in other processes (0: every frame drawn in this one)."""
+        from .render_worker import ProcessRenderer
+
+        return sum(isinstance(r, ProcessRenderer) for r in self._renderers)
 
     @property
     def renderers(self) -> tuple[ViewRenderer, ...]:
@@ -161,8 +164,13 @@ def camera_pipeline(spec: WorldSpec, built: BuiltWorld, workers: int) -> CameraP
         return None
     period_ns = round(1e9 / spec.sensor_rate)
     renderers: list[ViewRenderer]
-    if workers == 0:
-        renderers = [InProcessRenderer([None if c is None else c.source for c in built.cameras])]
+    sources = [None if c is None else c.source for c in built.cameras]
+    if workers == 0 and spec.camera_renderer is Renderer.RAYCAST:
+        from quad_sim.sensors.raycast import RaycastCamera, RaycastRenderer
+
+        renderers = [RaycastRenderer([s if isinstance(s, RaycastCamera) else None for s in sources])]
+    elif workers == 0:
+        renderers = [InProcessRenderer(sources)]
     else:
         from .render_worker import open_renderers
 

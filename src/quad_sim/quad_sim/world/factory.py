@@ -188,13 +188,18 @@ def _check_camera(spec: WorldSpec) -> Callable[[int], object] | None:
     camera, source = spec.sensors.camera, spec.sensors.source
     if not camera.enabled:
         return None
-    kind = getattr(spec.backend, "value", spec.backend)
-    if kind != BackendKind.PYBULLET.value:
-        raise SimConfigError(f"{source}: camera: only the pybullet backend renders (got backend {kind!r})")
     try:
         check_camera_rate(camera.rate, spec.sensor_rate)
     except SimConfigError as exc:
         raise SimConfigError(f"{source}: {exc}") from None
+    if spec.camera_renderer is Renderer.RAYCAST:
+        return None  # the ray caster draws from the world file and the poses: any backend will do
+    kind = getattr(spec.backend, "value", spec.backend)
+    if kind != BackendKind.PYBULLET.value:
+        raise SimConfigError(
+            f"{source}: camera: only the pybullet backend renders with {spec.camera_renderer.value!r} "
+            f"(got backend {kind!r}; 'raycast' renders on any)"
+        )
     if spec.camera_renderer is not Renderer.EGL:
         return None
     from quad_sim.physics.pybullet_scenery import add_scenery
@@ -216,11 +221,17 @@ def _check_camera(spec: WorldSpec) -> Callable[[int], object] | None:
 def _cameras(spec: WorldSpec, backend: object, n: int) -> tuple[CameraSensor | None, ...]:
     if not spec.sensors.camera.enabled:
         return (None,) * n
+    period_ns = round(1e9 / spec.sensor_rate)
+    if spec.camera_renderer is Renderer.RAYCAST:
+        from quad_sim.sensors.raycast import RaycastCamera
+        from quad_sim.sensors.raycast_scene import scene_of
+
+        scene = scene_of(spec.scenery, spec.vehicle)
+        return tuple(CameraSensor(RaycastCamera(spec.sensors.camera, scene), period_ns) for _ in range(n))
     from quad_sim.physics.pybullet_backend import PyBulletBackend
     from quad_sim.sensors.pybullet_camera import PyBulletCamera
 
     assert isinstance(backend, PyBulletBackend)  # _check_camera refused every other
-    period_ns = round(1e9 / spec.sensor_rate)
     return tuple(
         CameraSensor(PyBulletCamera(backend.client_id, spec.sensors.camera, renderer=spec.camera_renderer), period_ns)
         for _ in range(n)

@@ -26,14 +26,20 @@ import weakref
 from collections.abc import Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.sensors.camera import Renderer
-from quad_sim.sensors.render_backend import RenderError, RenderJob, View
+from quad_sim.sensors.render_backend import InProcessRenderer, RenderError, RenderJob, View, ViewRenderer
 
 from .factory import WorldSpec, build_backend
+
+if TYPE_CHECKING:
+    from quad_sim.physics.backend import PhysicsBackend
+    from quad_sim.physics.pybullet_backend import PyBulletBackend
+    from quad_sim.sensors.pybullet_camera import PyBulletCamera
 
 STARTUP_TIMEOUT = 120.0  # wall s for the worker to import, build its world and say so (a loaded machine)
 STOP_TIMEOUT = 5.0  # wall s for it to exit after its pipe closes, before it is killed
@@ -218,15 +224,13 @@ def open_renderers(spec: WorldSpec, count: int) -> list[ProcessRenderer]:
 
 
 class _RenderWorld:
-    """The worker's world and camera; ``render`` answers a job into the mapping."""
+    """The worker's world and camera; ``render`` answers a job into the mapping.
+
+    A PyBullet camera gets a copy of the simulator's world (build_backend) whose bodies are put
+    at each job's poses; the ray caster needs no physics client, only the scene and the poses.
+    """
 
     def __init__(self, spec: WorldSpec, path: str) -> None:
-        import pybullet as p
-
-        from quad_sim.physics.pybullet_backend import PyBulletBackend
-        from quad_sim.sensors.pybullet_camera import PyBulletCamera
-
-        self._p = p
         camera = spec.sensors.camera
         self._size = (camera.width, camera.height)
         fd = os.open(path, os.O_RDWR)
@@ -234,30 +238,55 @@ class _RenderWorld:
             self._mapping = mmap.mmap(fd, len(spec.positions) * _slot_bytes(*self._size))
         finally:
             os.close(fd)
+        self._renderer: ViewRenderer
+        self._backend: PhysicsBackend | None = None
+        if spec.camera_renderer is Renderer.RAYCAST:
+            from quad_sim.sensors.raycast import RaycastCamera, RaycastRenderer
+            from quad_sim.sensors.raycast_scene import scene_of
+
+            scene = scene_of(spec.scenery, spec.vehicle)
+            self._renderer = RaycastRenderer([RaycastCamera(camera, scene) for _ in spec.positions])
+            return
+        from quad_sim.physics.pybullet_backend import PyBulletBackend
+        from quad_sim.sensors.pybullet_camera import PyBulletCamera
+
         backend = build_backend(spec, gui=False)
         if not isinstance(backend, PyBulletBackend):
             backend.close()
             raise SimConfigError(f"camera: only the pybullet backend renders (got {type(backend).__name__})")
         self._backend = backend
-        self._cid = backend.client_id
-        self._bodies = backend.body_ids
-        self._camera = PyBulletCamera(self._cid, camera, renderer=spec.camera_renderer)
+        pybullet_camera = PyBulletCamera(backend.client_id, camera, renderer=spec.camera_renderer)
+        self._renderer = _PosedRenderer(backend, [pybullet_camera] * len(spec.positions))
 
     def render(self, job: RenderJob) -> int:
-        p, cid = self._p, self._cid
-        for body, pose in zip(self._bodies, job.bodies, strict=True):
-            p.resetBasePositionAndOrientation(body, pose.position, pose.orientation, physicsClientId=cid)
-        for slot, i in enumerate(job.cameras):
-            seen_from = job.bodies[i]
-            frame = self._camera.render(seen_from.position, seen_from.orientation)
+        self._renderer.begin(job)
+        for slot, view in enumerate(self._renderer.end()):
             rgb, depth = _arrays(self._mapping, slot, *self._size)
-            rgb[...] = frame.rgb
-            depth[...] = frame.depth
+            rgb[...] = view.rgb
+            depth[...] = view.depth
         return len(job.cameras)
 
     def close(self) -> None:
-        self._backend.close()
+        if self._backend is not None:
+            self._backend.close()
         self._mapping.close()
+
+
+class _PosedRenderer(InProcessRenderer):
+    """The in-process reference on the worker's own copy of the world: each job's bodies put at
+    their poses first, since no physics moves them there."""
+
+    def __init__(self, backend: PyBulletBackend, cameras: Sequence[PyBulletCamera]) -> None:
+        super().__init__(cameras)
+        self._cid = backend.client_id
+        self._bodies = backend.body_ids
+
+    def begin(self, job: RenderJob) -> None:
+        import pybullet as p
+
+        for body, pose in zip(self._bodies, job.bodies, strict=True):
+            p.resetBasePositionAndOrientation(body, pose.position, pose.orientation, physicsClientId=self._cid)
+        super().begin(job)
 
 
 def serve(inbox: Connection, outbox: Connection) -> int:

@@ -138,8 +138,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--camera-renderer",
         choices=[r.value for r in Renderer],
         default=Renderer.TINY.value,
-        help="renderer of the suite's camera: tiny (default: CPU, everywhere, the same pixels on every machine) "
-        "or egl (OpenGL through libEGL, where it loads)",
+        help="renderer of the suite's camera: tiny (default: CPU, everywhere, the same pixels on every machine), "
+        "egl (OpenGL through libEGL, where it loads) or raycast (numpy: TinyRenderer's pixels but for a few on "
+        "edges, several times faster, on any backend)",
     )
     parser.add_argument(
         "--camera-workers",
