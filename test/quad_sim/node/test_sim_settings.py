@@ -98,5 +98,7 @@ def test_the_camera_renderer_parameter_defaults_to_tiny_and_names_the_choices() 
     vehicle = load_vehicle(default_vehicle())
     assert world_spec(start_up(), vehicle, resolve=resolve).camera_renderer is Renderer.TINY
     assert world_spec(start_up(camera_renderer="egl"), vehicle, resolve=resolve).camera_renderer is Renderer.EGL
-    with pytest.raises(SimError, match=r"camera_renderer.*'vulkan'.*tiny, egl"):
+    raycast = world_spec(start_up(camera_renderer="raycast"), vehicle, resolve=resolve)
+    assert raycast.camera_renderer is Renderer.RAYCAST
+    with pytest.raises(SimError, match=r"camera_renderer.*'vulkan'.*tiny, egl, raycast"):
         world_spec(start_up(camera_renderer="vulkan"), vehicle, resolve=resolve)

@@ -47,19 +47,29 @@ def test_bad_camera_options(argv: list[str], match: str, tmp_path: Path) -> None
 
 
 def fake_measurements(monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    """Renders: tiny at 1 ms per 10k pixels, EGL not available; flights: the camera adds 25 % per step."""
+    """Renders: tiny at 1 ms per 10k pixels, the ray caster at a quarter of that, EGL not available; flights:
+    TinyRenderer adds 25 % per step in process, the ray caster 10 %."""
     flown: list[str] = []
 
     def render_run(renderer: Any, width: int, height: int, *, frames: int) -> cam.RenderRun:
         if cam.Renderer(renderer) is cam.Renderer.EGL:
             raise cam.RendererUnavailable("no libEGL on this system")
+        if cam.Renderer(renderer) is cam.Renderer.RAYCAST:
+            return cam.RenderRun(width * height / 4e4, cam.RAYCAST_IMPLEMENTATION)
         return cam.RenderRun(width * height / 1e4, cam.TINY_IMPLEMENTATION)
 
     def fly_once(extra: tuple[str, ...], *, duration: float) -> measure.FlyRun:
         name = next(n for n, args in cam.FLIGHTS.items() if args == extra)
         flown.append(name)
-        # Off 1000 us; in process +25 %, one worker +20 %, two +15 %.
-        us = {cam.CAMERA_OFF: 1000.0, cam.CAMERA_IN_PROCESS: 1250.0, cam.CAMERA_ON: 1200.0}.get(name, 1150.0)
+        # Off 1000 us; in process +25 %, one worker +20 %, two +15 %; the ray caster +10 %, +5 % with a worker.
+        us = {
+            cam.CAMERA_OFF: 1000.0,
+            cam.CAMERA_IN_PROCESS: 1250.0,
+            cam.CAMERA_ON: 1200.0,
+            cam.CAMERA_TWO_WORKERS: 1150.0,
+            cam.CAMERA_RAYCAST: 1100.0,
+            cam.CAMERA_RAYCAST_WORKER: 1050.0,
+        }[name]
         recorded = {"sensor_msgs/msg/Image": 0} if name != cam.CAMERA_OFF else {}
         return measure.FlyRun(us, 2000.0 / us, 0.3, 190.0, None, recorded)
 
@@ -93,22 +103,42 @@ def test_camera_only_writes_its_own_files_and_figures(monkeypatch: pytest.Monkey
         "ms_per_frame": {"160x120": None, "320x240": None, "640x480": None},
     }
     flight = section["flight"]
-    # The default (one worker): rtf 2.0 off, 2000/1200 on: 0.6 - 0.5 = 0.1 wall s per sim s; 30 frames a sim s.
-    assert flight["wall_ms_per_sim_s"]["median"] == pytest.approx(100.0)
-    assert flight["wall_ms_per_frame"]["median"] == pytest.approx(100.0 / 30)
-    assert flight["per_step_over_physics"]["median"] == pytest.approx(2.0)  # (1200 - 1000) / 100
+    # The target's way (the ray caster in process): rtf 2.0 off, 2000/1100 on: 0.55 - 0.5 = 0.05 wall s per
+    # sim s; 30 frames a sim s.
+    assert flight["target_flight"] == cam.CAMERA_RAYCAST
+    assert flight["wall_ms_per_sim_s"]["median"] == pytest.approx(50.0)
+    assert flight["wall_ms_per_frame"]["median"] == pytest.approx(50.0 / 30)
+    assert flight["per_step_over_physics"]["median"] == pytest.approx(1.0)  # (1100 - 1000) / 100
     costs = flight["costs"]
+    assert costs[cam.CAMERA_ON]["per_step_over_physics"]["median"] == pytest.approx(2.0)
     assert costs[cam.CAMERA_IN_PROCESS]["per_step_over_physics"]["median"] == pytest.approx(2.5)
     assert costs[cam.CAMERA_TWO_WORKERS]["per_step_over_physics"]["median"] == pytest.approx(1.5)
-    assert flight["workers"] == {cam.CAMERA_IN_PROCESS: 0, cam.CAMERA_ON: 1, cam.CAMERA_TWO_WORKERS: 2}
-    assert flight["delay_steps"] == {cam.CAMERA_IN_PROCESS: 0, cam.CAMERA_ON: 16, cam.CAMERA_TWO_WORKERS: 33}
+    assert costs[cam.CAMERA_RAYCAST_WORKER]["per_step_over_physics"]["median"] == pytest.approx(0.5)
+    assert flight["workers"] == {
+        cam.CAMERA_IN_PROCESS: 0,
+        cam.CAMERA_ON: 1,
+        cam.CAMERA_TWO_WORKERS: 2,
+        cam.CAMERA_RAYCAST: 0,
+        cam.CAMERA_RAYCAST_WORKER: 1,
+    }
+    assert flight["delay_steps"] == {
+        cam.CAMERA_IN_PROCESS: 0,
+        cam.CAMERA_ON: 16,
+        cam.CAMERA_TWO_WORKERS: 33,
+        cam.CAMERA_RAYCAST: 0,
+        cam.CAMERA_RAYCAST_WORKER: 16,
+    }
+    assert flight["renderers"][cam.CAMERA_RAYCAST] == "raycast" and flight["renderers"][cam.CAMERA_ON] == "tiny"
     assert flight["images_recorded"]["camera on"] == [0, 0]
     assert section["parts_ms"]["no_mask"]["median"] == 2.0
     text = (tmp_path / "benchmarks-camera.md").read_text()
     assert text.startswith("# Benchmarks: the camera\n")
     assert "| tiny | 1.9 | 7.7 | 30.7 | TinyRenderer (PyBullet's CPU rasteriser, in this process) |" in text
     assert "| egl | not available | - | - | not available: no libEGL on this system |" in text
-    assert "A 30 Hz 320x240 camera costs 100.0 wall ms per sim second, beside a physics step of 100.0 us" in text
+    assert (
+        "A 30 Hz 320x240 camera (camera on, raycast, in process, the target's way) costs 50.0 wall ms per sim "
+        "second, beside a physics step of 100.0 us" in text
+    )
     assert "| getCameraImage with ER_NO_SEGMENTATION_MASK (what the camera asks for) | 2.00 |" in text
     assert "The camera-on flights recorded no image" in text
 
@@ -149,7 +179,8 @@ def test_a_renderer_that_fails_is_not_tried_again() -> None:
         m.setattr(cam, "render_run", failing)
         first = cam.render_repeat(frames=1, unavailable=unavailable)
         second = cam.render_repeat(frames=1, unavailable=unavailable)
-    assert tried == ["tiny 160", "tiny 320", "tiny 640", "egl 160", "egl 320", "tiny 160", "tiny 320", "tiny 640"]
+    every = ["tiny 160", "tiny 320", "tiny 640", "raycast 160", "raycast 320", "raycast 640"]
+    assert tried == [*every, "egl 160", "egl 320", *every]
     assert first["render_ms"]["egl"] == {"160x120": 1.0} and "egl" not in second["render_ms"]
     section = cam.summarise([first, second], [], frames=1, duration=None, unavailable=unavailable)
     lines = camera_section(section, skipped="--skip-camera")
@@ -230,9 +261,10 @@ def test_the_camera_section_renders_renderers_flights_and_the_camera_off_note() 
     assert "| renderer | 160x120 | 320x240 | 640x480 | what ran |" in lines
     assert "| tiny | 9.0 (8.0 - 10.0) | 31.0 (30.0 - 35.0) | 120.0 (118.0 - 130.0) | TinyRenderer |" in lines
     assert "| egl | not available | - | - | not available: pybullet has no eglRenderer plugin here |" in lines
-    assert "| camera off: `--world checkerboard` | - | - | 800 (780 - 820) | 2.50 (2.40 - 2.60) |" in lines
-    assert "| camera on, in process: `--sensors camera` | 0 | 0 | 2800 (2700 - 2900) | 0.71 (0.69 - 0.74) |" in lines
-    assert "| camera on: `--sensors camera` | 1 | 16 | 1600 (1500 - 1700) | 1.25 (1.20 - 1.30) |" in lines
+    assert "| camera off: `--world checkerboard` | - | - | - | 800 (780 - 820) | 2.50 (2.40 - 2.60) |" in lines
+    row = "| camera on, in process: `--sensors camera` | tiny | 0 | 0 | 2800 (2700 - 2900) | 0.71 (0.69 - 0.74) |"
+    assert row in lines
+    assert "| camera on: `--sensors camera` | tiny | 1 | 16 | 1600 (1500 - 1700) | 1.25 (1.20 - 1.30) |" in lines
     assert "| the camera's cost, within each repeat | camera on, in process | camera on |" in lines
     assert "| wall ms per sim second | 1000.0 (950.0 - 1050.0) | 400.0 (350.0 - 450.0) |" in lines
     assert (
@@ -240,7 +272,10 @@ def test_the_camera_section_renders_renderers_flights_and_the_camera_off_note() 
     )
     assert "physics step alone (one control period, 1 vehicle): 160.0 (150.0 - 170.0) us." in lines
     assert "| **per control step / one physics step** | 12.50 (11.80 - 13.00) | 5.00 (4.50 - 5.50) |" in lines
-    assert "A 30 Hz 320x240 camera costs 400.0 wall ms per sim second, beside a physics step of 160.0 us" in text
+    assert (
+        "A 30 Hz 320x240 camera (camera on, the target's way) costs 400.0 wall ms per sim second, beside a "
+        "physics step of 160.0 us" in text
+    )
     assert "Images (colour and depth) in the camera-on flight's bag, per repeat: 360, 362, 360." in lines
     assert "recorded no image" not in text
     assert lines[-1].startswith("The camera-off rows are the flight of the default-layout targets")
@@ -296,7 +331,7 @@ def test_the_camera_target_is_the_default_flights_ratio() -> None:
     """Issue 22's row of the Targets table, from the camera section."""
     target = bench.camera_target(hand_made_section(images=[1]), measure)
     assert target is not None
-    assert target["name"] == "the camera (30 Hz 320x240, one render worker)"
+    assert target["name"] == "the camera (30 Hz 320x240, tiny, 1 render worker)"  # a report from before the ray caster
     assert (target["ratio"]["median"], target["limit"], target["met"]) == (5.0, 5.0, True)
     assert target["absolute"] == "800 us / 160 us"  # 1600 - 800 us per step with it, beside the physics step
     assert bench.camera_target(None, measure) is None

@@ -3,10 +3,11 @@ what a camera adds to a flight, beside the physics step measured in the same rep
 
 Rendering: one vehicle at 1 m, level, over the checkerboard world, with the default camera
 (config/sensors/camera.yaml: its mount, field of view and clipping planes, only the image
-size changed); only the PyBulletCamera.render calls are timed, after one warm-up frame.
-TinyRenderer is measured in this process. EGL is measured in a process of its own
-(``python -m quad_tools.bench.camera egl W H``): the plugin must be loaded in a fresh client
-between the ground plane and the first body it draws (sensors/pybullet_camera.py), and once
+size changed); only the cameras' render calls are timed, after one warm-up frame.
+TinyRenderer and the ray caster (sensors/raycast.py) are measured in this process. EGL is
+measured in a process of its own (``python -m quad_tools.bench.camera egl W H``): the plugin
+must be loaded in a fresh client between the ground plane and the first body it draws
+(sensors/pybullet_camera.py), and once
 loaded it leaves its driver's threads and memory in the process, which the other measurements
 should not share; a crash in the driver then costs one measurement, not the bench. The
 plugin's own start-up lines name the GL implementation that ran (Mesa's llvmpipe, a GPU).
@@ -47,7 +48,7 @@ from quad_sim.world.cameras import delay_steps
 from . import measure
 
 RESOLUTIONS: tuple[tuple[int, int], ...] = ((160, 120), (320, 240), (640, 480))
-RENDERERS: tuple[Renderer, ...] = (Renderer.TINY, Renderer.EGL)
+RENDERERS: tuple[Renderer, ...] = (Renderer.TINY, Renderer.RAYCAST, Renderer.EGL)
 WORLD = "checkerboard"
 CAMERA_SUITE = "camera"  # config/sensors/camera.yaml: what `quadsim fly --sensors camera` flies
 VEHICLE_AT = (0.0, 0.0, 1.0)  # m: the paper's start
@@ -57,26 +58,38 @@ SENSOR_PERIOD_NS = 2_000_000  # fly's 500 Hz sensor step
 
 # The flights compared, all in the same world; the default layout, recorder on. "camera on" is
 # the flight with one render worker; the others render in process (the default and the
-# reference, each frame on its own step) and in two workers. Each says its workers itself, so
-# the figures do not change meaning with the default.
+# reference, each frame on its own step) and in two workers, on TinyRenderer; the ray caster
+# (TinyRenderer's pixels but for a few on edges) in process and in one worker. Each says its
+# renderer and workers itself, so the figures do not change meaning with the defaults.
 CAMERA_OFF = "camera off"
 CAMERA_IN_PROCESS = "camera on, in process"
 CAMERA_ON = "camera on"
 CAMERA_TWO_WORKERS = "camera on, 2 workers"
+CAMERA_RAYCAST = "camera on, raycast, in process"
+CAMERA_RAYCAST_WORKER = "camera on, raycast, 1 worker"
 _ON = ("--sensors", CAMERA_SUITE, "--world", WORLD)
+_RAYCAST = (*_ON, "--camera-renderer", Renderer.RAYCAST.value)
 FLIGHTS: dict[str, tuple[str, ...]] = {
     CAMERA_OFF: ("--world", WORLD),
     CAMERA_IN_PROCESS: (*_ON, "--camera-workers", "0"),
     CAMERA_ON: (*_ON, "--camera-workers", "1"),
     CAMERA_TWO_WORKERS: (*_ON, "--camera-workers", "2"),
+    CAMERA_RAYCAST: (*_RAYCAST, "--camera-workers", "0"),
+    CAMERA_RAYCAST_WORKER: (*_RAYCAST, "--camera-workers", "1"),
 }
-CAMERA_FLIGHTS = (CAMERA_IN_PROCESS, CAMERA_ON, CAMERA_TWO_WORKERS)
-WORKERS = {CAMERA_IN_PROCESS: 0, CAMERA_ON: 1, CAMERA_TWO_WORKERS: 2}  # render processes of each
-TARGET = 5.0  # issue 22: the camera's cost per control step with one render worker, in physics steps, at most
+CAMERA_FLIGHTS = (CAMERA_IN_PROCESS, CAMERA_ON, CAMERA_TWO_WORKERS, CAMERA_RAYCAST, CAMERA_RAYCAST_WORKER)
+# Render processes of each
+WORKERS = {CAMERA_IN_PROCESS: 0, CAMERA_ON: 1, CAMERA_TWO_WORKERS: 2, CAMERA_RAYCAST: 0, CAMERA_RAYCAST_WORKER: 1}
+RENDERER_OF = {name: Renderer.RAYCAST if "raycast" in name else Renderer.TINY for name in CAMERA_FLIGHTS}
+# Issue 22: the camera's cost per control step, in physics steps, at most: read on the way that
+# gives TinyRenderer's pixels fastest, the ray caster in process.
+TARGET = 5.0
+TARGET_FLIGHT = CAMERA_RAYCAST
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"  # what the bag holds of the camera's frames (colour and depth)
 
 TINY_IMPLEMENTATION = "TinyRenderer (PyBullet's CPU rasteriser, in this process)"
+RAYCAST_IMPLEMENTATION = "the ray caster (numpy, in this process; sensors/raycast.py)"
 EGL_UNKNOWN = "EGL (plugin eglRenderer)"
 RESULT = re.compile(r"^camera-render: ([0-9.eE+-]+) ms per frame$", re.MULTILINE)
 GL_LINE = re.compile(r"^GL_(RENDERER|VERSION)=(.+)$", re.MULTILINE)
@@ -92,10 +105,11 @@ def camera_params(width: int, height: int) -> CameraParams:
 
 
 def render_ms_per_frame(renderer: Renderer | str, width: int, height: int, *, frames: int) -> float:
-    """Wall ms of one PyBulletCamera.render (rgb and depth), the mean of ``frames`` after a warm-up frame.
+    """Wall ms of one render (rgb and depth), the mean of ``frames`` after a warm-up frame.
 
-    A fresh client each call, built in the order EGL needs: the ground plane, the camera (which
-    loads the EGL plugin), the world, the vehicle. The client is closed afterwards, also on error.
+    The ray caster needs no client. Otherwise a fresh client each call, built in the order EGL
+    needs: the ground plane, the camera (which loads the EGL plugin), the world, the vehicle. The
+    client is closed afterwards, also on error.
     """
     renderer = Renderer(renderer)
     if frames < 1:
@@ -103,20 +117,30 @@ def render_ms_per_frame(renderer: Renderer | str, width: int, height: int, *, fr
     params = load_vehicle(default_vehicle())
     optics = camera_params(width, height)
     scenery = load_scenery(WORLD)
+    if renderer is Renderer.RAYCAST:
+        from quad_sim.sensors.raycast import RaycastCamera
+        from quad_sim.sensors.raycast_scene import scene_of
+
+        return _time_frames(RaycastCamera(optics, scene_of(scenery, params)), frames)
     cid, _plane = open_world(params, dt=PHYSICS_DT, gui=False)
     try:
         camera = PyBulletCamera(cid, optics, renderer=renderer)  # EGL: after the plane, before the bodies
         add_scenery(cid, scenery)
         load_vehicles(cid, params, [VEHICLE_AT])
-        camera.render(VEHICLE_AT, LEVEL)  # warm-up: first-frame allocations, textures
-        clock, spent = time.perf_counter, 0.0
-        for _ in range(frames):
-            start = clock()
-            camera.render(VEHICLE_AT, LEVEL)
-            spent += clock() - start
-        return spent / frames * 1e3
+        return _time_frames(camera, frames)
     finally:
         p.disconnect(physicsClientId=cid)
+
+
+def _time_frames(camera: PyBulletCamera | Any, frames: int) -> float:
+    """Wall ms of one camera.render at the bench's pose, the mean of ``frames`` after a warm-up frame."""
+    camera.render(VEHICLE_AT, LEVEL)  # warm-up: first-frame allocations, textures
+    clock, spent = time.perf_counter, 0.0
+    for _ in range(frames):
+        start = clock()
+        camera.render(VEHICLE_AT, LEVEL)
+        spent += clock() - start
+    return spent / frames * 1e3
 
 
 # Where one frame's time goes (frame_parts_ms): what each part is, in the report's words.
@@ -261,8 +285,9 @@ def parse_render_output(code: int, stdout: str, stderr: str) -> RenderRun:
 def render_run(renderer: Renderer | str, width: int, height: int, *, frames: int) -> RenderRun:
     """ms per frame on ``renderer``: TinyRenderer here, EGL in a process of its own (see the module's text)."""
     renderer = Renderer(renderer)
-    if renderer is Renderer.TINY:
-        return RenderRun(render_ms_per_frame(renderer, width, height, frames=frames), TINY_IMPLEMENTATION)
+    if renderer is not Renderer.EGL:
+        implementation = TINY_IMPLEMENTATION if renderer is Renderer.TINY else RAYCAST_IMPLEMENTATION
+        return RenderRun(render_ms_per_frame(renderer, width, height, frames=frames), implementation)
     reason = egl_unavailable_reason()
     if reason is not None:
         raise RendererUnavailable(reason)
@@ -371,6 +396,7 @@ def summarise(
     if flight_runs:
         flown_names = [n for n in FLIGHTS if all(n in r for r in flight_runs)]
         costs = {n: [camera_cost(r, flown.rate, n) for r in flight_runs] for n in CAMERA_FLIGHTS if n in flown_names}
+        target_flight = TARGET_FLIGHT if TARGET_FLIGHT in costs else CAMERA_ON
         section["flight"] = {
             "duration": duration,
             "camera": {"rate": flown.rate, "width": flown.width, "height": flown.height},
@@ -385,8 +411,10 @@ def summarise(
                 name: {f: stat([r[name][f] for r in flight_runs]) for f in ("us_per_step", "real_time_factor")}
                 for name in flown_names
             },
-            # The default flight's cost at the top (what the target reads), every way's beside it.
-            **{f: stat([c[f] for c in costs[CAMERA_ON]]) for f in costs[CAMERA_ON][0]},
+            "renderers": {n: RENDERER_OF[n].value for n in CAMERA_FLIGHTS if n in flown_names},
+            # The target flight's cost at the top (what the target reads), every way's beside it.
+            "target_flight": target_flight,
+            **{f: stat([c[f] for c in costs[target_flight]]) for f in costs[target_flight][0]},
             "costs": {n: {f: stat([c[f] for c in cs]) for f in cs[0]} for n, cs in costs.items()},
             "target": TARGET,
             # Frames each flight's bag holds per repeat (None: no bag): 0 says no frame went out.

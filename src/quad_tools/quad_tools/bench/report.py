@@ -245,7 +245,7 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         return [*lines, f"(not run: {skipped})"]
     resolutions = camera["resolutions"]
     lines += [
-        f"ms per frame (colour and depth, one `PyBulletCamera.render`), the mean of {camera['frames']} frames "
+        f"ms per frame (colour and depth, one `render` of the camera), the mean of {camera['frames']} frames "
         "after a warm-up frame, median (min - max) over the repeats: a vehicle level at 1 m over the "
         f"{camera['world']} world, the default camera (config/sensors/camera.yaml: 60 deg across, looking "
         "forward and 20 deg down) at each size. EGL runs in a process of its own, in a fresh client.",
@@ -275,20 +275,24 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
     lines += [
         "",
         f"The paper's test in the {camera['world']} world, {flight['duration']:g} s of sim time, default layout, "
-        f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera on the flight's "
-        "default renderer): in process (`--camera-workers 0`, the default), with one render worker and "
-        "with two; a frame is published a fixed number of steps after the step it shows, and stamped with "
-        "that step. The flights go one after the other in each repeat (the order alternates), with the "
-        "physics step measured alone just before them:",
+        f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera): on "
+        "TinyRenderer in process (`--camera-workers 0`, the default), with one render worker and with two, "
+        "and on the ray caster (`--camera-renderer raycast`) in process and with one worker; with workers a "
+        "frame is published a fixed number of steps after the step it shows, and stamped with that step. "
+        "The flights go one after the other in each repeat (the order alternates), with the physics step "
+        "measured alone just before them:",
         "",
-        "| flight | render processes | frame published, steps after its own | us per control step | real-time factor |",
-        "|---|---|---|---|---|",
+        "| flight | renderer | render processes | frame published, steps after its own | us per control step "
+        "| real-time factor |",
+        "|---|---|---|---|---|---|",
     ]
     delays = flight.get("delay_steps") or {}
+    renderers = flight.get("renderers") or {}
     for name in names:
         shown = f"`--world {camera['world']}`" if name == "camera off" else "`--sensors camera`"
         lines.append(
-            f"| {name}: {shown} | {workers.get(name, '-')} | {delays.get(name, '-')} | "
+            f"| {name}: {shown} | {renderers.get(name, '-' if name == 'camera off' else 'tiny')} | "
+            f"{workers.get(name, '-')} | {delays.get(name, '-')} | "
             f"{_fmt(flight[name]['us_per_step'], 0)} | {_fmt(flight[name]['real_time_factor'], 2)} |"
         )
     cost_names = [n for n in names if n in costs]
@@ -306,8 +310,9 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         + " | ".join(_fmt(costs[n]["per_step_over_physics"], 2) for n in cost_names)
         + " |",
         "",
-        f"A {cam['rate']:g} Hz {size} camera costs {_median(flight['wall_ms_per_sim_s'], 1)} wall ms per sim "
-        f"second, beside a physics step of {_median(flight['physics_step_us'], 1)} us (both medians of this run).",
+        f"A {cam['rate']:g} Hz {size} camera ({flight.get('target_flight', 'camera on')}, the target's way) costs "
+        f"{_median(flight['wall_ms_per_sim_s'], 1)} wall ms per sim second, beside a physics step of "
+        f"{_median(flight['physics_step_us'], 1)} us (both medians of this run).",
     ]
     images = (flight.get("images_recorded") or {}).get("camera on") or []
     if images and all(n == 0 for n in images):

@@ -198,16 +198,20 @@ def camera_target(camera: dict[str, Any] | None, core: Any) -> dict[str, Any] | 
     if not flight:
         return None
     ratio = flight["per_step_over_physics"]
-    cost = flight["camera on"]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
+    name = flight.get("target_flight", "camera on")
+    cost = flight[name]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
+    renderer = (flight.get("renderers") or {}).get(name, "tiny")
+    workers = (flight.get("workers") or {}).get(name, 1)
+    way = "in process" if workers == 0 else f"{workers} render worker{'s' if workers > 1 else ''}"
     target = core.Target(
         f"the camera ({flight['camera']['rate']:g} Hz {flight['camera']['width']}x{flight['camera']['height']}, "
-        "one render worker)",
+        f"{renderer}, {way})",
         core.Stat(**ratio),
         flight["target"],
         "the camera's wall time per control step (flight with it minus without) / one physics step",
         f"{cost:.0f} us / {flight['physics_step_us']['median']:.0f} us",
-        "the render itself (TinyRenderer's CPU time a frame, the camera section) is the floor; a worker "
-        "hides it only as far as a free core allows",
+        "the render itself (its CPU time a frame, the camera section) and publishing and recording two "
+        "images a frame; a worker hides the render only as far as a free core allows",
     )
     return asdict(target) | {"met": target.met}
 
