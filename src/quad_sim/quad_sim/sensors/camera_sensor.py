@@ -70,6 +70,8 @@ class FrameSchedule:
         # The contract's rule, the one fusion_node waits by (quad_msgs_bridge.frame_steps).
         self._steps = FrameSteps(rate, sensor_period_ns)
         self._next = 0  # the frame to send next
+        # Its step, kept: step_of is exact Fraction arithmetic, too slow to redo on every step.
+        self._next_step = self._steps.step_of(0)
 
     def step_of(self, k: int) -> int:
         """The sensor step (index) frame k goes out on: k / rate rounded to the nearest step."""
@@ -77,9 +79,10 @@ class FrameSchedule:
 
     def due(self, stamp_ns: int) -> bool:
         """Whether the step stamped ``stamp_ns`` carries the next frame; each frame is due once."""
-        if stamp_ns // self.period_ns < self.step_of(self._next):
+        if stamp_ns // self.period_ns < self._next_step:
             return False
         self._next += 1
+        self._next_step = self._steps.step_of(self._next)
         return True
 
 
