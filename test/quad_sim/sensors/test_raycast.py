@@ -137,7 +137,8 @@ def test_culling_drops_no_pixel(reference: Reference, monkeypatch: pytest.Monkey
     bodies = [POSES[1], OTHER]
     culled = reference.raycast.render_among(bodies, 0)
     h, w = FORWARD.height, FORWARD.width
-    monkeypatch.setattr(RaycastCamera, "_rect", lambda self, item, pose: (slice(0, h), slice(0, w)))
+    # Every rect (a shape's, a box face's) the whole image, wherever a part of it is ahead of the near plane.
+    monkeypatch.setattr(RaycastCamera, "_clipped", lambda self, u0, u1, v0, v1: (slice(0, h), slice(0, w)))
     full = reference.raycast.render_among(bodies, 0)
     np.testing.assert_array_equal(culled.rgb, full.rgb)
     np.testing.assert_array_equal(culled.depth, full.depth)

@@ -109,9 +109,11 @@ def unpacked(rgbx: np.ndarray) -> np.ndarray:
 
 
 def _texel_index(u: np.ndarray, n: int) -> np.ndarray:
-    """TinyRenderer's repeat: the fraction of u (modf, plus 1 below 0) times n, truncated, at most n - 1."""
-    f = u - np.trunc(u)
-    f[f < 0] += _F(1.0)
+    """TinyRenderer's repeat: the fraction of u (modf, plus 1 below 0) times n, truncated, at most n - 1.
+
+    u - floor(u) is that fraction to the bit: below 0 both are u - trunc(u) + 1 exactly, rounded once.
+    """
+    f = u - np.floor(u)
     f *= _F(n)
     index = f.astype(np.intp)
     np.minimum(index, n - 1, out=index)
@@ -128,12 +130,14 @@ def _flat_texture(lut: np.ndarray, texture: np.ndarray) -> tuple[np.ndarray, tup
 class _Placed:
     """A shape where it is in this frame: centre and rotation in the world, its face colours shaded."""
 
-    __slots__ = ("centre", "face_rgb", "rotation", "shape", "top_rgb", "top_size")
+    __slots__ = ("centre", "corners", "face_rgb", "rotation", "shape", "top_rgb", "top_size")
 
     def __init__(self, shape: Slab | Cylinder, centre: np.ndarray, rotation: np.ndarray) -> None:
         self.shape = shape
         self.centre = centre
         self.rotation = rotation
+        extent = shape.half if isinstance(shape, Slab) else np.array([shape.radius, shape.radius, shape.half_length])
+        self.corners = _CORNERS * extent @ rotation.T + centre  # (8, 3): its bounding box, world
         self.face_rgb: np.ndarray | None = None  # (6,) packed, in _FACE_NORMALS' order
         self.top_rgb: np.ndarray | None = None  # the +z face's texture, shaded and packed, flat
         self.top_size = (0, 0)
@@ -205,12 +209,12 @@ class RaycastCamera:
         r = pose.rotation.astype(_F)
         if self._ground is not None:
             self._draw_ground(pose, r, rgb, depth)
-        for item in placed:
-            rect = self._rect(item, pose)
+        rects, corners = self._rects(placed, pose)
+        for item, rect, box in zip(placed, rects, corners, strict=True):
             if rect is None:
                 continue
             if isinstance(item.shape, Slab):
-                self._draw_slab(item, item.shape, pose, rect, rgb, depth)
+                self._draw_slab(item, item.shape, pose, box, rgb, depth)
             else:
                 self._draw_cylinder(item, item.shape, pose, rect, rgb, depth)
         return Frame(unpacked(rgb), depth, pose)
@@ -227,17 +231,17 @@ class RaycastCamera:
         with np.errstate(divide="ignore", invalid="ignore"):
             t = _F(-o[2]) / self._world_dir(r, 2)
         hit = (t >= near) & (t <= far)
+        # Where the ray misses, t may be inf or NaN: 0 instead keeps x and y finite, so every
+        # texel index below is in range, and those pixels are not drawn.
+        t_hit = np.where(hit, t, _F(0.0))
         half, scale = _F(ground.half_side), _F(1.0 / ground.tile)
         x = self._world_dir(r, 0)
-        x *= t
+        x *= t_hit
         x += _F(o[0])
         y = self._world_dir(r, 1)
-        y *= t
+        y *= t_hit
         y += _F(o[1])
-        with np.errstate(invalid="ignore"):
-            hit &= (np.abs(x) <= half) & (np.abs(y) <= half)
-        x[~hit] = 0.0
-        y[~hit] = 0.0
+        hit &= (np.abs(x) <= half) & (np.abs(y) <= half)
         x *= scale
         y *= scale
         th, tw = self._ground_size
@@ -245,33 +249,55 @@ class RaycastCamera:
         index *= tw
         index += _texel_index(x, tw)
         np.copyto(rgb, texture[index], where=hit)
-        np.copyto(depth, t, where=hit)
+        np.copyto(depth, t_hit, where=hit)
 
-    def _rect(self, item: _Placed, pose: OpticalPose) -> tuple[slice, slice] | None:
-        """The pixels the shape's bounding box can cover (None: none): the box is cut at the near
-        plane first, so a shape reaching behind the camera (the camera's own vehicle) costs only
-        what it can show."""
-        shape = item.shape
-        extent = shape.half if isinstance(shape, Slab) else np.array([shape.radius, shape.radius, shape.half_length])
-        p = (_CORNERS * extent @ item.rotation.T + (item.centre - pose.position)) @ pose.rotation
+    def _rects(self, placed: list[_Placed], pose: OpticalPose) -> tuple[list[tuple[slice, slice] | None], np.ndarray]:
+        """The pixels each shape's bounding box can cover (None: none), all boxes projected at once,
+        and the boxes' corners in the camera frame (N, 8, 3).
+
+        A box reaching behind the near plane (the camera's own vehicle) is cut at it first, so it
+        costs only what it can show."""
+        p = (np.stack([item.corners for item in placed]) - pose.position) @ pose.rotation
         near = self._params.near
-        z = p[:, 2]
-        ahead = z >= near
+        ahead = p[:, :, 2] >= near
+        k = self._intrinsics
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = k.fx * p[:, :, 0] / p[:, :, 2] + k.cx
+            v = k.fy * p[:, :, 1] / p[:, :, 2] + k.cy
+        bounds = np.stack([u.min(axis=1), u.max(axis=1), v.min(axis=1), v.max(axis=1)], axis=1)
+        whole = ahead.all(axis=1)
+        rects: list[tuple[slice, slice] | None] = []
+        for i in range(len(placed)):
+            if whole[i]:
+                rects.append(self._clipped(*bounds[i]))
+            elif ahead[i].any():
+                rects.append(self._cut_at_near(p[i], _EDGES))
+            else:
+                rects.append(None)
+        return rects, p
+
+    def _cut_at_near(self, p: np.ndarray, edges: np.ndarray) -> tuple[slice, slice] | None:
+        """The rect of a polyhedron's points (n, 3 in the camera frame) with ``edges`` (m, 2) cut at
+        the near plane: its points ahead and the points where its edges cross the plane."""
+        near = self._params.near
+        ahead = p[:, 2] >= near
         if not ahead.any():
             return None
         if not ahead.all():
-            a, b = p[_EDGES[:, 0]], p[_EDGES[:, 1]]
+            a, b = p[edges[:, 0]], p[edges[:, 1]]
             crossing = (a[:, 2] >= near) != (b[:, 2] >= near)
             a, b = a[crossing], b[crossing]
             s = (near - a[:, 2]) / (b[:, 2] - a[:, 2])
             p = np.vstack([p[ahead], a + s[:, None] * (b - a)])
-            z = p[:, 2]
         k = self._intrinsics
-        u = k.fx * p[:, 0] / z + k.cx
-        v = k.fy * p[:, 1] / z + k.cy
+        u = k.fx * p[:, 0] / p[:, 2] + k.cx
+        v = k.fy * p[:, 1] / p[:, 2] + k.cy
+        return self._clipped(u.min(), u.max(), v.min(), v.max())
+
+    def _clipped(self, u0: float, u1: float, v0: float, v1: float) -> tuple[slice, slice] | None:
         h, w = self._params.height, self._params.width
-        c0, c1 = max(math.floor(u.min()), 0), min(math.ceil(u.max()) + 1, w)
-        r0, r1 = max(math.floor(v.min()), 0), min(math.ceil(v.max()) + 1, h)
+        c0, c1 = max(math.floor(u0), 0), min(math.ceil(u1) + 1, w)
+        r0, r1 = max(math.floor(v0), 0), min(math.ceil(v1) + 1, h)
         if c0 >= c1 or r0 >= r1:
             return None
         return slice(r0, r1), slice(c0, c1)
@@ -291,41 +317,52 @@ class RaycastCamera:
         item: _Placed,
         slab: Slab,
         pose: OpticalPose,
-        rect: tuple[slice, slice],
+        box: np.ndarray,
         rgb: np.ndarray,
         depth: np.ndarray,
     ) -> None:
-        o, d = self._local_rays(item, pose, rect)
-        lows, highs = [], []
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for j in range(3):
-                inv = _F(1.0) / d[j]
-                a = (_F(-slab.half[j]) - o[j]) * inv
-                b = (_F(slab.half[j]) - o[j]) * inv
-                lows.append(np.fmin(a, b))
-                highs.append(np.fmax(a, b))
-        t_in = np.fmax(np.fmax(lows[0], lows[1]), lows[2])
-        t_out = np.fmin(np.fmin(highs[0], highs[1]), highs[2])
-        sub_depth = depth[rect]
+        """Face by face: a box seen from outside shows at most the three faces whose outward side
+        the camera is on, and they do not overlap on screen, so each is drawn over its own rect
+        with its own colour, and a ray's t is that face's plane's."""
+        origin = (item.rotation.T @ (pose.position - item.centre)).astype(_F)
+        a = (pose.rotation.T @ item.rotation).astype(_F)
         near, far = _F(self._params.near), _F(self._params.far)
-        hit = (t_in <= t_out) & (t_in >= near) & (t_in <= far) & (t_in < sub_depth)
-        if not hit.any():
-            return
-        axis = np.where(lows[0] == t_in, 0, np.where(lows[1] == t_in, 1, 2))
-        # The ray enters through the face whose outward normal points against it.
-        along = np.choose(axis, d)
-        face = 2 * axis + (along < 0)
+        half = slab.half.astype(_F)
         assert item.face_rgb is not None
-        colour = item.face_rgb[face]
-        if item.top_rgb is not None:
-            top = hit & (face == _TOP)
-            if top.any():
-                u = (o[0] + t_in[top] * d[0][top] + _F(slab.half[0])) * _F(0.5 / slab.half[0])
-                v = (o[1] + t_in[top] * d[1][top] + _F(slab.half[1])) * _F(0.5 / slab.half[1])
+        for axis in range(3):
+            if abs(float(origin[axis])) <= float(half[axis]):
+                continue  # the camera is between this pair of faces' planes: it sees neither
+            side = 1 if origin[axis] > 0 else 0
+            face = 2 * axis + side
+            rect = self._cut_at_near(box[_FACE_CORNERS[face]], _FACE_EDGES)
+            if rect is None:
+                continue
+            du, dv = self._du[None, rect[1]], self._dv[rect[0], None]
+            d = [a[0, j] * du + (a[1, j] * dv + a[2, j]) for j in range(3)]
+            plane = half[axis] if side else -half[axis]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (plane - origin[axis]) * (_F(1.0) / d[axis])
+            sub_depth = depth[rect]
+            hit = (t >= near) & (t <= far) & (t < sub_depth)
+            across = [j for j in range(3) if j != axis]
+            points = []
+            for j in across:
+                x = d[j] * t
+                x += origin[j]
+                with np.errstate(invalid="ignore"):
+                    hit &= np.abs(x) <= half[j]
+                points.append(x)
+            if not hit.any():
+                continue
+            sub_rgb = rgb[rect]
+            if face == _TOP and item.top_rgb is not None:
+                u = (points[0][hit] + half[0]) * _F(0.5 / slab.half[0])
+                v = (points[1][hit] + half[1]) * _F(0.5 / slab.half[1])
                 th, tw = item.top_size
-                colour[top] = item.top_rgb[_texel_index(v, th) * tw + _texel_index(u, tw)]
-        np.copyto(rgb[rect], colour, where=hit)
-        np.copyto(sub_depth, t_in, where=hit)
+                sub_rgb[hit] = item.top_rgb[_texel_index(v, th) * tw + _texel_index(u, tw)]
+            else:
+                sub_rgb[hit] = item.face_rgb[face]
+            np.copyto(sub_depth, t, where=hit)
 
     def _draw_cylinder(
         self,
@@ -369,6 +406,9 @@ class RaycastCamera:
 _CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
 # The box's 12 edges: the corner pairs that differ in one coordinate.
 _EDGES = np.array([(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(_CORNERS[i] != _CORNERS[j]) == 1])
+# Each face's 4 corners (in _FACE_NORMALS' order) and, in those 4, its edges.
+_FACE_CORNERS = [np.flatnonzero(_CORNERS[:, f // 2] == (1.0 if f % 2 else -1.0)) for f in range(6)]
+_FACE_EDGES = np.array([(0, 1), (1, 3), (3, 2), (2, 0)])
 
 
 class RaycastRenderer:
