@@ -23,12 +23,11 @@ from rosharness import fresh_domain
 
 from quad_msgs_bridge.paths import resolve
 from quad_msgs_bridge.vehicle import load_vehicle
-from quad_sim.physics.pybullet_backend import PyBulletBackend
 from quad_sim.physics.scenery import load_scenery
 from quad_sim.sensors.camera import Renderer, camera_info, intrinsics, optical_pose
-from quad_sim.sensors.pybullet_camera import PyBulletCamera
+from quad_sim.sensors.raycast import RaycastCamera
+from quad_sim.sensors.raycast_scene import scene_of
 from quad_sim.sensors.sensor_config import load_sensors
-from quad_sim.state import RigidBodyState
 
 pytestmark = pytest.mark.integration
 
@@ -111,6 +110,8 @@ def flights(tmp_path_factory: pytest.TempPathFactory, noisy_camera_suite: Path) 
         ("again", 4, ()),
         ("other_seed", 5, ()),
         ("compressed", 4, ("--compress",)),
+        ("tiny", 4, ("--camera-renderer", "tiny")),
+        ("tiny_compressed", 4, ("--camera-renderer", "tiny", "--compress")),
     ):
         fresh_domain()  # no run sees the previous one's endpoints while their leases last
         out[name] = fly(root / name, noisy_camera_suite, seed, *extra)
@@ -152,43 +153,41 @@ def test_the_images_decode_to_the_stated_encoding_and_size(flights: dict[str, Re
     # recorded pose meets z = 0, along the optical axis.
     position, orientation = rec.odom[0]
     pose = optical_pose(position, orientation, params)
-    k = intrinsics(params, Renderer.TINY)
+    k = intrinsics(params, Renderer.RAYCAST)
     ray = pose.rotation @ np.array([(160 - k.cx) / k.fx, (239 - k.cy) / k.fy, 1.0])
     ground = -pose.position[2] / ray[2]
     depth = np.frombuffer(rec.depth[0], dtype="<f4").reshape(240, 320)
     assert abs(float(depth[239, 160]) - ground) < 0.01 * ground, (depth[239, 160], ground)
     assert np.isinf(depth).any()  # the sky: +inf, REP-117's "no return"
     info = rec.info[0]
-    want = camera_info(params, Renderer.TINY)
+    want = camera_info(params, Renderer.RAYCAST)
     assert tuple(info.k) == want.k and tuple(info.p) == want.p  # type: ignore[attr-defined]
     assert info.distortion_model == "plumb_bob" and tuple(info.d) == (0.0,) * 5  # type: ignore[attr-defined]
 
 
 def test_each_frame_is_the_view_from_the_pose_of_its_stamp(flights: dict[str, Recorded]) -> None:
-    """Render again, offline, from the recorded ground truth: the same bytes; from the step before: not."""
+    """Render again, offline, from the recorded ground truth: the same bytes; from the step before: not.
+
+    The flights render with the default renderer, the ray caster, which draws from the world file
+    and the pose alone, so no physics client is needed to draw the view again."""
     rec = flights["first"]
     vehicle = load_vehicle(resolve("vehicles", "hummingbird"))
     params = load_sensors(resolve("sensors", "camera")).camera
     board = load_scenery(resolve("worlds", "checkerboard"))
-    backend = PyBulletBackend(vehicle, dt=0.001, scenery=board)
-    try:
-        camera = PyBulletCamera(backend.client_id, params)
+    camera = RaycastCamera(params, scene_of(board, vehicle))
 
-        def view(t: int) -> tuple[bytes, bytes]:
-            position, orientation = rec.odom[t]
-            backend.reset([RigidBodyState(np.array(position), np.array(orientation), np.zeros(3), np.zeros(3))])
-            frame = camera.render(position, orientation)
-            return frame.rgb.tobytes(), frame.depth.astype("<f4").tobytes()
+    def view(t: int) -> tuple[bytes, bytes]:
+        position, orientation = rec.odom[t]
+        frame = camera.render(np.array(position), np.array(orientation))
+        return frame.rgb.tobytes(), frame.depth.astype("<f4").tobytes()
 
-        stamps = sorted(rec.rgb)
-        for t in (stamps[0], stamps[len(stamps) // 2], stamps[-1]):
-            rgb, depth = view(t)
-            assert rgb == rec.rgb[t] and depth == rec.depth[t], f"frame {t} ns is not the view at {t} ns"
-        # The test can tell one step from the next: the climbing vehicle's view a step earlier differs.
-        t = stamps[-1]
-        assert view(t - TICK_NS)[0] != rec.rgb[t]
-    finally:
-        backend.close()
+    stamps = sorted(rec.rgb)
+    for t in (stamps[0], stamps[len(stamps) // 2], stamps[-1]):
+        rgb, depth = view(t)
+        assert rgb == rec.rgb[t] and depth == rec.depth[t], f"frame {t} ns is not the view at {t} ns"
+    # The test can tell one step from the next: the climbing vehicle's view a step earlier differs.
+    t = stamps[-1]
+    assert view(t - TICK_NS)[0] != rec.rgb[t]
 
 
 def test_two_seeded_runs_give_byte_identical_images_and_another_seed_does_not(flights: dict[str, Recorded]) -> None:
@@ -279,21 +278,46 @@ def test_tf_from_the_bag_puts_the_camera_where_the_simulator_renders_from(flight
     assert xyz == pytest.approx(static["camera_link"][1][:3, 3], abs=1e-15)
 
 
-def test_a_compressed_bag_holds_the_same_frames_in_far_fewer_bytes(flights: dict[str, Recorded]) -> None:
-    """fly --compress: MCAP's zstd chunks, read by rosbags (read() above) and by the mcap library.
-
-    At least 3x smaller, as issue 21 asks. Measured: 2.7x with rosbags' own 1 MB chunks at zstd
-    level 3 (17.9 MB -> 6.6 MB), 3.35x with the 8 MB chunks at level 9 the recorder writes now
-    (quad_tools.bag.mcap_append.COMPRESSED_CHUNK_BYTES): consecutive frames share a chunk.
-    """
+@pytest.mark.parametrize(
+    ("plain", "compressed", "at_least"),
+    [
+        # Issue 21 asks for 3x of the camera test's bag, which was TinyRenderer's then. Measured:
+        # 2.7x with rosbags' own 1 MB chunks at zstd level 3 (17.9 MB -> 6.6 MB), 3.35x with the
+        # 8 MB chunks at level 9 the recorder writes now (quad_tools.bag.mcap_append.COMPRESSED_CHUNK_BYTES):
+        # consecutive frames share a chunk.
+        ("tiny", "tiny_compressed", 3.0),
+        # The ray caster's depths are exact per pixel, where TinyRenderer's come out of its depth
+        # buffer, so they repeat less from frame to frame: 2.5x measured (17.9 MB -> 7.1 MB).
+        ("first", "compressed", 2.2),
+    ],
+)
+def test_a_compressed_bag_holds_the_same_frames_in_far_fewer_bytes(
+    flights: dict[str, Recorded], plain: str, compressed: str, at_least: float
+) -> None:
+    """fly --compress: MCAP's zstd chunks, read by rosbags (read() above) and by the mcap library."""
     from bagsupport import topic_digests
 
-    first, compressed = flights["first"], flights["compressed"]
-    assert compressed.rgb == first.rgb and compressed.depth == first.depth
-    assert topic_digests(compressed.bag) == topic_digests(first.bag)  # every topic, the mcap library's reading
-    ratio = first.bag_bytes / compressed.bag_bytes
+    first, packed = flights[plain], flights[compressed]
+    assert packed.rgb == first.rgb and packed.depth == first.depth
+    assert topic_digests(packed.bag) == topic_digests(first.bag)  # every topic, the mcap library's reading
+    ratio = first.bag_bytes / packed.bag_bytes
     print(
-        f"camera bag: {first.bag_bytes / 1e6:.1f} MB plain, "
-        f"{compressed.bag_bytes / 1e6:.1f} MB compressed ({ratio:.1f}x)"
+        f"{plain} camera bag: {first.bag_bytes / 1e6:.1f} MB plain, "
+        f"{packed.bag_bytes / 1e6:.1f} MB compressed ({ratio:.2f}x)"
     )
-    assert ratio >= 3.0
+    assert ratio >= at_least
+
+
+def test_the_ray_caster_draws_tinyrenderers_frames_but_for_a_few_pixels(flights: dict[str, Recorded]) -> None:
+    """The same flight with either renderer: the renderer does not touch the physics, so the poses
+    are the same, and the frames agree pixel by pixel but for the edges (sensors/raycast.py)."""
+    raycast, tiny = flights["first"], flights["tiny"]
+    assert raycast.odom == tiny.odom and sorted(raycast.rgb) == sorted(tiny.rgb)
+    for t in sorted(raycast.rgb):
+        a = np.frombuffer(raycast.rgb[t], dtype=np.uint8).reshape(240, 320, 3)
+        b = np.frombuffer(tiny.rgb[t], dtype=np.uint8).reshape(240, 320, 3)
+        exact = float(np.mean(np.all(a == b, axis=2)))
+        assert exact >= 0.99, f"frame {t} ns: {exact:.4f} of the pixels agree"
+        da = np.frombuffer(raycast.depth[t], dtype="<f4")
+        db = np.frombuffer(tiny.depth[t], dtype="<f4")
+        assert np.mean(np.isinf(da) == np.isinf(db)) >= 0.999

@@ -1,7 +1,8 @@
 """The fiducial estimator's error against distance and viewing angle, on the simulator's own frames.
 
 No ROS graph: a PyBullet client with a world (scenery.py) and the suite's camera
-(pybullet_camera.PyBulletCamera, TinyRenderer by default, the flight's renderer) renders the
+(pybullet_camera.PyBulletCamera, TinyRenderer: the reference the flights' default ray caster is
+tested against, so the figures stay the measured ones) renders the
 frame a vehicle at a known pose sees; the estimator's base_link pose is compared with that
 pose. docs/localisation.md ("Fiducial estimator") has the numbers; ``python -m
 quad_estimators.fiducial_bench`` prints them again.

@@ -3,7 +3,8 @@
 The path: a vehicle at 1.5 m over the checkerboard world (config/worlds/checkerboard.yaml),
 level and facing +x, flying the 1 m circle of the circle scenario at ``speed`` m/s from
 (1, 0, 1.5), seen by the camera suite's forward camera at its rate. Each frame is rendered by
-pybullet_camera.PyBulletCamera (TinyRenderer, the flight's renderer) and given to
+pybullet_camera.PyBulletCamera (TinyRenderer, the reference the flights' default ray
+caster is tested against, so the figures stay the measured ones) and given to
 rgbd_odometry.RgbdOdometry; the result is compared with the path. ``python -m
 quad_estimators.odometry_bench`` prints the figures docs/localisation.md quotes.
 """

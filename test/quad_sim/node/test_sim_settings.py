@@ -94,9 +94,10 @@ def test_the_world_parameter_picks_a_world_file_and_defaults_to_the_bare_ground(
         world_spec(start_up(world="moon"), vehicle, resolve=resolve)
 
 
-def test_the_camera_renderer_parameter_defaults_to_tiny_and_names_the_choices() -> None:
+def test_the_camera_renderer_parameter_defaults_to_raycast_and_names_the_choices() -> None:
     vehicle = load_vehicle(default_vehicle())
-    assert world_spec(start_up(), vehicle, resolve=resolve).camera_renderer is Renderer.TINY
+    assert world_spec(start_up(), vehicle, resolve=resolve).camera_renderer is Renderer.RAYCAST
+    assert world_spec(start_up(camera_renderer="tiny"), vehicle, resolve=resolve).camera_renderer is Renderer.TINY
     assert world_spec(start_up(camera_renderer="egl"), vehicle, resolve=resolve).camera_renderer is Renderer.EGL
     raycast = world_spec(start_up(camera_renderer="raycast"), vehicle, resolve=resolve)
     assert raycast.camera_renderer is Renderer.RAYCAST

@@ -93,7 +93,7 @@ def test_a_camera_suite_gives_each_vehicle_its_own_camera_rendering_its_own_view
     try:
         a, b = built.cameras
         assert a is not None and b is not None and a is not b
-        assert a.source.renderer is Renderer.TINY and a.schedule.period_ns == 2_000_000
+        assert a.source.renderer is Renderer.RAYCAST and a.schedule.period_ns == 2_000_000
         states = built.world.states
         views = [c.sample(0, s.position, s.orientation).rgb for c, s in zip((a, b), states, strict=True)]
         assert views[0].shape == (240, 320, 3) and not np.array_equal(views[0], views[1])
@@ -116,13 +116,13 @@ def test_a_pybullet_camera_on_the_reference_backend_is_refused(params: VehiclePa
         match=r"camera.yaml: camera: only the pybullet backend renders with 'tiny' \(got backend 'reference'; "
         r"'raycast' renders on any\)",
     ):
-        build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE))
+        build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE, camera_renderer=Renderer.TINY))
 
 
 def test_the_raycast_camera_renders_on_any_backend(params: VehicleParams) -> None:
     """It draws from the world file and the poses, so the reference backend's world has a camera too."""
     sensors = load_sensors(resolve("sensors", "camera"))
-    built = build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE, camera_renderer=Renderer.RAYCAST))
+    built = build_world(spec(params, sensors=sensors, backend=BackendKind.REFERENCE))  # raycast: the default
     try:
         camera = built.cameras[0]
         assert camera is not None and camera.source.renderer is Renderer.RAYCAST

@@ -36,6 +36,7 @@ def spec(**changes: object) -> WorldSpec:
         sensors=load_sensors(resolve("sensors", "camera")),
         aero=resolve("aero", "none"),
         scenery=load_scenery(resolve("worlds", "checkerboard")),
+        camera_renderer=Renderer.TINY,  # the worker's own physics client; the ray caster's tests say so
     )
     return dataclasses.replace(base, **changes)  # type: ignore[arg-type]
 

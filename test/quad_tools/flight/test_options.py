@@ -108,7 +108,8 @@ def test_the_world_reaches_the_simulator_and_a_bad_one_is_refused_first(tmp_path
 
 
 def test_the_camera_renderer_reaches_the_simulator() -> None:
-    assert specs()[0].parameters["camera_renderer"] == "tiny"
+    assert specs()[0].parameters["camera_renderer"] == "raycast"
+    assert specs("--camera-renderer", "tiny")[0].parameters["camera_renderer"] == "tiny"
     assert specs("--camera-renderer", "egl")[0].parameters["camera_renderer"] == "egl"
     assert specs("--camera-renderer", "raycast")[0].parameters["camera_renderer"] == "raycast"
     with pytest.raises(SystemExit):

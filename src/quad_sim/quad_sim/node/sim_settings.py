@@ -127,9 +127,9 @@ PARAMETERS: dict[str, Param] = {
     "world": Param("empty", "static scenery: a name in config/worlds/ (empty, checkerboard, fiducials) or a path"),
     "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448, camera) or a path"),
     "camera_renderer": Param(
-        "tiny",
-        "renderer of the suite's camera: tiny (PyBullet's CPU TinyRenderer), egl (OpenGL via libEGL) or raycast "
-        "(numpy, TinyRenderer's pixels but for a few on edges, several times faster)",
+        "raycast",
+        "renderer of the suite's camera: raycast (numpy, on any backend: TinyRenderer's pixels but for a few on "
+        "edges, several times faster), tiny (PyBullet's CPU TinyRenderer, the reference) or egl (OpenGL via libEGL)",
     ),
     "camera_workers": Param(
         0,

@@ -64,7 +64,7 @@ class WorldSpec:
     accel_noise_std: float = 0.0  # m/s^2, likewise
     gui: bool = False
     scenery: Scenery = EMPTY  # the static world (config/worlds/); empty: the bare ground
-    camera_renderer: Renderer = Renderer.TINY  # when the sensors file has a camera
+    camera_renderer: Renderer = Renderer.RAYCAST  # when the sensors file has a camera
 
 
 @dataclass(frozen=True)

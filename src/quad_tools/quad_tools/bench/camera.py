@@ -68,12 +68,13 @@ CAMERA_TWO_WORKERS = "camera on, 2 workers"
 CAMERA_RAYCAST = "camera on, raycast, in process"
 CAMERA_RAYCAST_WORKER = "camera on, raycast, 1 worker"
 _ON = ("--sensors", CAMERA_SUITE, "--world", WORLD)
+_TINY = (*_ON, "--camera-renderer", Renderer.TINY.value)
 _RAYCAST = (*_ON, "--camera-renderer", Renderer.RAYCAST.value)
 FLIGHTS: dict[str, tuple[str, ...]] = {
     CAMERA_OFF: ("--world", WORLD),
-    CAMERA_IN_PROCESS: (*_ON, "--camera-workers", "0"),
-    CAMERA_ON: (*_ON, "--camera-workers", "1"),
-    CAMERA_TWO_WORKERS: (*_ON, "--camera-workers", "2"),
+    CAMERA_IN_PROCESS: (*_TINY, "--camera-workers", "0"),
+    CAMERA_ON: (*_TINY, "--camera-workers", "1"),
+    CAMERA_TWO_WORKERS: (*_TINY, "--camera-workers", "2"),
     CAMERA_RAYCAST: (*_RAYCAST, "--camera-workers", "0"),
     CAMERA_RAYCAST_WORKER: (*_RAYCAST, "--camera-workers", "1"),
 }
@@ -81,8 +82,8 @@ CAMERA_FLIGHTS = (CAMERA_IN_PROCESS, CAMERA_ON, CAMERA_TWO_WORKERS, CAMERA_RAYCA
 # Render processes of each
 WORKERS = {CAMERA_IN_PROCESS: 0, CAMERA_ON: 1, CAMERA_TWO_WORKERS: 2, CAMERA_RAYCAST: 0, CAMERA_RAYCAST_WORKER: 1}
 RENDERER_OF = {name: Renderer.RAYCAST if "raycast" in name else Renderer.TINY for name in CAMERA_FLIGHTS}
-# Issue 22: the camera's cost per control step, in physics steps, at most: read on the way that
-# gives TinyRenderer's pixels fastest, the ray caster in process.
+# Issue 22: the camera's cost per control step, in physics steps, at most: read on the default,
+# the ray caster in process.
 TARGET = 5.0
 TARGET_FLIGHT = CAMERA_RAYCAST
 

@@ -276,8 +276,9 @@ def camera_section(camera: dict[str, Any] | None, *, skipped: str) -> list[str]:
         "",
         f"The paper's test in the {camera['world']} world, {flight['duration']:g} s of sim time, default layout, "
         f"recorder on, without and with `--sensors camera` (a {cam['rate']:g} Hz {size} camera): on "
-        "TinyRenderer in process (`--camera-workers 0`, the default), with one render worker and with two, "
-        "and on the ray caster (`--camera-renderer raycast`) in process and with one worker; with workers a "
+        "TinyRenderer (`--camera-renderer tiny`) in process (`--camera-workers 0`, the default), with one render "
+        "worker and with two, and on the ray caster (`--camera-renderer raycast`, the default) in process and "
+        "with one worker; with workers a "
         "frame is published a fixed number of steps after the step it shows, and stamped with that step. "
         "The flights go one after the other in each repeat (the order alternates), with the physics step "
         "measured alone just before them:",

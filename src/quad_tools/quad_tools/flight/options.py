@@ -137,10 +137,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--camera-renderer",
         choices=[r.value for r in Renderer],
-        default=Renderer.TINY.value,
-        help="renderer of the suite's camera: tiny (default: CPU, everywhere, the same pixels on every machine), "
-        "egl (OpenGL through libEGL, where it loads) or raycast (numpy: TinyRenderer's pixels but for a few on "
-        "edges, several times faster, on any backend)",
+        default=Renderer.RAYCAST.value,
+        help="renderer of the suite's camera: raycast (default: numpy, on any backend, TinyRenderer's pixels but "
+        "for a few on edges, several times faster), tiny (PyBullet's CPU TinyRenderer, the reference the ray "
+        "caster is tested against) or egl (OpenGL through libEGL, where it loads)",
     )
     parser.add_argument(
         "--camera-workers",
