@@ -195,6 +195,7 @@ def frame_parts_ms(*, frames: int) -> dict[str, float]:
             sensors=load_sensors(CAMERA_SUITE),
             aero=resolve("aero", "none"),
             scenery=scenery,
+            camera_renderer=Renderer.TINY,  # these are TinyRenderer's parts, whatever the default
         )
         job = RenderJob((BodyPose(VEHICLE_AT, LEVEL),), (0,))
         with ProcessRenderer(spec) as worker:
