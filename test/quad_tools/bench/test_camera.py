@@ -324,6 +324,7 @@ def test_the_camera_cost_is_the_difference_per_sim_second() -> None:
     assert cost["wall_ms_per_sim_s"] == pytest.approx(250.0)
     assert cost["wall_ms_per_frame"] == pytest.approx(10.0)
     assert cost["per_step_over_physics"] == pytest.approx(2.5)
+    assert cost["us_per_step"] == pytest.approx(500.0)
     assert cam.camera_cost(run, 25.0, cam.CAMERA_IN_PROCESS)["per_step_over_physics"] == pytest.approx(5.0)
 
 
@@ -334,6 +335,11 @@ def test_the_camera_target_is_the_default_flights_ratio() -> None:
     assert target["name"] == "the camera (30 Hz 320x240, tiny, 1 render worker)"  # a report from before the ray caster
     assert (target["ratio"]["median"], target["limit"], target["met"]) == (5.0, 5.0, True)
     assert target["absolute"] == "800 us / 160 us"  # 1600 - 800 us per step with it, beside the physics step
+    # Kept within each repeat (the median of the repeats' differences), it is read from there.
+    section = hand_made_section(images=[1])
+    section["flight"]["costs"]["camera on"]["us_per_step"] = stat(750.0, 700.0, 900.0)
+    within = bench.camera_target(section, measure)
+    assert within is not None and within["absolute"] == "750 us / 160 us"
     assert bench.camera_target(None, measure) is None
     assert bench.camera_target({"flight": None}, measure) is None
 

@@ -347,13 +347,15 @@ def flight_repeat(
 
 def camera_cost(run: dict[str, Any], rate: float, flight: str = CAMERA_ON) -> dict[str, float]:
     """What the camera adds in one repeat (``flight`` against the camera-off one): wall ms per sim
-    second, per frame, and per control step over the physics step of the same repeat."""
+    second, per frame, us per control step, and that over the physics step of the same repeat."""
     on, off = run[flight], run[CAMERA_OFF]
     per_sim_s = (1.0 / on["real_time_factor"] - 1.0 / off["real_time_factor"]) * 1e3
+    per_step = on["us_per_step"] - off["us_per_step"]
     return {
         "wall_ms_per_sim_s": per_sim_s,
         "wall_ms_per_frame": per_sim_s / rate,
-        "per_step_over_physics": (on["us_per_step"] - off["us_per_step"]) / run["physics_step_us"],
+        "us_per_step": per_step,
+        "per_step_over_physics": per_step / run["physics_step_us"],
     }
 
 

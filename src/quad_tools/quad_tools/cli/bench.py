@@ -199,7 +199,14 @@ def camera_target(camera: dict[str, Any] | None, core: Any) -> dict[str, Any] | 
         return None
     ratio = flight["per_step_over_physics"]
     name = flight.get("target_flight", "camera on")
-    cost = flight[name]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
+    # The cost within each repeat, as the ratio takes it; a report from before it was kept: the
+    # difference of the two flights' medians, which the machine's drift between repeats blurs.
+    within = ((flight.get("costs") or {}).get(name) or {}).get("us_per_step")
+    cost = (
+        within["median"]
+        if within
+        else flight[name]["us_per_step"]["median"] - flight["camera off"]["us_per_step"]["median"]
+    )
     renderer = (flight.get("renderers") or {}).get(name, "tiny")
     workers = (flight.get("workers") or {}).get(name, 1)
     way = "in process" if workers == 0 else f"{workers} render worker{'s' if workers > 1 else ''}"
