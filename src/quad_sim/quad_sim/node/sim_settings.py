@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from quad_sim.errors import SimConfigError, SimError
 from quad_sim.physics.factory import BackendKind
 from quad_sim.physics.scenery import load_scenery
-from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera import DEFAULT_RENDERER, Renderer
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.factory import Position, WorldSpec
 from quad_sim.world.formation import Formation, formation_positions
@@ -127,7 +127,7 @@ PARAMETERS: dict[str, Param] = {
     "world": Param("empty", "static scenery: a name in config/worlds/ (empty, checkerboard, fiducials) or a path"),
     "sensors": Param("ideal", "sensor suite: a name in config/sensors/ (ideal, adis16448, camera) or a path"),
     "camera_renderer": Param(
-        "raycast",
+        DEFAULT_RENDERER.value,
         "renderer of the suite's camera: raycast (numpy, on any backend: TinyRenderer's pixels but for a few on "
         "edges, several times faster), tiny (PyBullet's CPU TinyRenderer, the reference) or egl (OpenGL via libEGL)",
     ),

@@ -53,6 +53,10 @@ class Renderer(enum.Enum):
     RAYCAST = "raycast"
 
 
+# The camera's renderer when none is asked for: the one source WorldSpec, sim_node's parameter and
+# fly's option read (issue 22: fast enough to test with; TinyRenderer stays its reference).
+DEFAULT_RENDERER = Renderer.RAYCAST
+
 # (cx - W/2, cy - H/2) per renderer, from the sampling points above.
 _PRINCIPAL_OFFSET = {Renderer.TINY: (0.0, -1.0), Renderer.EGL: (-0.5, -0.5), Renderer.RAYCAST: (0.0, -1.0)}
 

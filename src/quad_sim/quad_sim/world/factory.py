@@ -20,7 +20,7 @@ from quad_sim.physics.backend import PhysicsBackend
 from quad_sim.physics.factory import BackendKind, make_backend
 from quad_sim.physics.scenery import EMPTY, CheckerboardGround, PlainGround, Scenery, in_the_way
 from quad_sim.sensors.barometer import Barometer
-from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera import DEFAULT_RENDERER, Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
 from quad_sim.sensors.camera_sensor import CameraSensor
 from quad_sim.sensors.gps import Gps
@@ -64,7 +64,7 @@ class WorldSpec:
     accel_noise_std: float = 0.0  # m/s^2, likewise
     gui: bool = False
     scenery: Scenery = EMPTY  # the static world (config/worlds/); empty: the bare ground
-    camera_renderer: Renderer = Renderer.RAYCAST  # when the sensors file has a camera
+    camera_renderer: Renderer = DEFAULT_RENDERER  # when the sensors file has a camera
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from quad_sim.errors import SimConfigError
 from quad_sim.node.sim_settings import MAX_READER_WINDOW, TimeoutPolicy
 from quad_sim.node.sim_vehicle import vehicle_namespaces
 from quad_sim.physics.scenery import load_scenery
-from quad_sim.sensors.camera import Renderer
+from quad_sim.sensors.camera import DEFAULT_RENDERER, Renderer
 from quad_sim.sensors.camera_config import check_camera_rate
 from quad_sim.sensors.sensor_config import load_sensors
 from quad_sim.world.cameras import MAX_WORKERS, check_workers
@@ -137,7 +137,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--camera-renderer",
         choices=[r.value for r in Renderer],
-        default=Renderer.RAYCAST.value,
+        default=DEFAULT_RENDERER.value,
         help="renderer of the suite's camera: raycast (default: numpy, on any backend, TinyRenderer's pixels but "
         "for a few on edges, several times faster), tiny (PyBullet's CPU TinyRenderer, the reference the ray "
         "caster is tested against) or egl (OpenGL through libEGL, where it loads)",
