@@ -302,15 +302,16 @@ class RaycastCamera:
             return None
         return slice(r0, r1), slice(c0, c1)
 
-    def _local_rays(
-        self, item: _Placed, pose: OpticalPose, rect: tuple[slice, slice]
-    ) -> tuple[np.ndarray, list[np.ndarray]]:
-        """The camera's origin and the rect's ray directions in the shape's frame."""
-        a = (pose.rotation.T @ item.rotation).astype(_F)
-        du, dv = self._du[None, rect[1]], self._dv[rect[0], None]
-        dirs = [a[0, j] * du + (a[1, j] * dv + a[2, j]) for j in range(3)]
+    @staticmethod
+    def _local_frame(item: _Placed, pose: OpticalPose) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's origin in the shape's frame, and the rotation from the optical frame to it."""
         origin = (item.rotation.T @ (pose.position - item.centre)).astype(_F)
-        return origin, dirs
+        return origin, (pose.rotation.T @ item.rotation).astype(_F)
+
+    def _rays(self, a: np.ndarray, rect: tuple[slice, slice]) -> list[np.ndarray]:
+        """The rect's ray directions (each component (rows, columns)) rotated by ``a``."""
+        du, dv = self._du[None, rect[1]], self._dv[rect[0], None]
+        return [a[0, j] * du + (a[1, j] * dv + a[2, j]) for j in range(3)]
 
     def _draw_slab(
         self,
@@ -324,8 +325,7 @@ class RaycastCamera:
         """Face by face: a box seen from outside shows at most the three faces whose outward side
         the camera is on, and they do not overlap on screen, so each is drawn over its own rect
         with its own colour, and a ray's t is that face's plane's."""
-        origin = (item.rotation.T @ (pose.position - item.centre)).astype(_F)
-        a = (pose.rotation.T @ item.rotation).astype(_F)
+        origin, a = self._local_frame(item, pose)
         near, far = _F(self._params.near), _F(self._params.far)
         half = slab.half.astype(_F)
         assert item.face_rgb is not None
@@ -337,8 +337,7 @@ class RaycastCamera:
             rect = self._cut_at_near(box[_FACE_CORNERS[face]], _FACE_EDGES)
             if rect is None:
                 continue
-            du, dv = self._du[None, rect[1]], self._dv[rect[0], None]
-            d = [a[0, j] * du + (a[1, j] * dv + a[2, j]) for j in range(3)]
+            d = self._rays(a, rect)
             plane = half[axis] if side else -half[axis]
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = (plane - origin[axis]) * (_F(1.0) / d[axis])
@@ -373,7 +372,8 @@ class RaycastCamera:
         rgb: np.ndarray,
         depth: np.ndarray,
     ) -> None:
-        o, d = self._local_rays(item, pose, rect)
+        o, turn = self._local_frame(item, pose)
+        d = self._rays(turn, rect)
         radius2, half = _F(cylinder.radius**2), _F(cylinder.half_length)
         near, far = _F(self._params.near), _F(self._params.far)
         with np.errstate(divide="ignore", invalid="ignore"):
